@@ -1,0 +1,6 @@
+//! Placeholder: the bench lands with its crate.
+#![allow(missing_docs)]
+use criterion::{Criterion, criterion_group, criterion_main};
+fn placeholder(_c: &mut Criterion) {}
+criterion_group!(benches, placeholder);
+criterion_main!(benches);

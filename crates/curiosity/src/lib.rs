@@ -1,0 +1,1 @@
+//! `curiosity`: under construction.

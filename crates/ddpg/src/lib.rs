@@ -1,0 +1,1 @@
+//! `ddpg`: under construction.

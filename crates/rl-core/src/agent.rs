@@ -1,0 +1,71 @@
+//! The agent trait.
+
+use std::path::Path;
+
+use crate::{AgentError, Persist, Real, Rng};
+
+/// How an agent chooses its action.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub enum Mode {
+    /// Training: with exploration noise (or uniform random actions during warm-up).
+    Explore,
+    /// Evaluation: the deterministic policy.
+    Greedy,
+}
+
+/// One stored experience (s, a, r, s', terminated); truncation is not stored, so it bootstraps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Transition<'a> {
+    /// State the action was taken in.
+    pub state: &'a [Real],
+    /// Action taken, in [-1, 1].
+    pub action: &'a [Real],
+    /// Reward the agent learns from (shaped, for the curiosity arm).
+    pub reward: Real,
+    /// State reached.
+    pub next_state: &'a [Real],
+    /// The step was a true end (no bootstrapping from `next_state`).
+    pub terminated: bool,
+}
+
+/// Losses of one update (DESIGN §4: q_loss eq. 8, policy_loss = −mean Q(s, μ(s)), eq. 7).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UpdateStats {
+    /// Mean squared Bellman error of the critic.
+    pub q_loss: f64,
+    /// Negative mean critic value of the policy's actions.
+    pub policy_loss: f64,
+}
+
+/// A learning agent over continuous states and actions in [-1, 1].
+pub trait Agent: Persist + Send {
+    /// Length of the states it takes.
+    fn state_dim(&self) -> usize;
+    /// Length of the actions it returns.
+    fn action_dim(&self) -> usize;
+    /// Chooses an action for `state`; randomness comes only from `rng`.
+    ///
+    /// # Errors
+    /// A state of the wrong length or with a non-finite value.
+    fn act(&mut self, state: &[Real], mode: Mode, rng: &mut dyn Rng) -> Result<Vec<Real>, AgentError>;
+    /// Stores one transition.
+    ///
+    /// # Errors
+    /// Wrong lengths or non-finite values in the transition.
+    fn observe(&mut self, transition: Transition<'_>) -> Result<(), AgentError>;
+    /// One learning step; `Ok(None)` while warming up.
+    ///
+    /// # Errors
+    /// Non-finite losses, gradients or weights (training never continues on garbage).
+    fn update(&mut self, rng: &mut dyn Rng) -> Result<Option<UpdateStats>, AgentError>;
+    /// Writes the trained model (for users, not for resuming) into `dir`.
+    ///
+    /// # Errors
+    /// I/O failures.
+    fn save(&self, dir: &Path) -> Result<(), AgentError>;
+    /// Loads a model written by [`Agent::save`].
+    ///
+    /// # Errors
+    /// I/O failures or a model of another shape or format version.
+    fn load(&mut self, dir: &Path) -> Result<(), AgentError>;
+}

@@ -1,0 +1,24 @@
+#![doc = include_str!("../README.md")]
+
+mod agent;
+mod cluster;
+mod env;
+mod error;
+pub mod io;
+pub mod persist;
+pub mod rng;
+mod spec;
+
+pub use agent::{Agent, Mode, Transition, UpdateStats};
+pub use cluster::{Clusterer, Resonance};
+pub use env::{Env, Step, StepInfo, check_action};
+pub use error::{AgentError, BoxError, ClusterError, EnvError, PersistError};
+pub use persist::Persist;
+pub use rand::Rng;
+pub use spec::{EnvSpec, SpecError};
+
+/// The scalar of every observation, action, state and network weight.
+pub type Real = f32;
+
+#[cfg(test)]
+mod tests;

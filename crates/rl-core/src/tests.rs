@@ -1,0 +1,219 @@
+use std::io::{Read, Write};
+
+use super::*;
+use crate::persist::*;
+use rand::RngExt;
+
+struct Line {
+    spec: EnvSpec,
+    x: Real,
+}
+impl Persist for Line {
+    fn save_state(&self, w: &mut dyn Write) -> Result<(), PersistError> {
+        write_f32s(w, &[self.x])
+    }
+    fn load_state(&mut self, r: &mut dyn Read) -> Result<(), PersistError> {
+        let mut v = [0.0];
+        read_f32s_into(r, &mut v, "line")?;
+        self.x = v[0];
+        Ok(())
+    }
+}
+impl Env for Line {
+    fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+    fn reset(&mut self, _seed: Option<u64>) -> Result<Vec<Real>, EnvError> {
+        self.x = 0.0;
+        Ok(vec![self.x])
+    }
+    fn step(&mut self, action: &[Real]) -> Result<Step, EnvError> {
+        let mut a = [0.0];
+        let clipped = check_action(action, 1, &mut a)?;
+        self.x += a[0];
+        Ok(Step {
+            obs: vec![self.x],
+            reward: f64::from(a[0]),
+            terminated: self.x.abs() > 5.0,
+            truncated: false,
+            info: StepInfo { collision: false, action_clipped: clipped },
+        })
+    }
+}
+
+struct Constant;
+impl Persist for Constant {
+    fn save_state(&self, _w: &mut dyn Write) -> Result<(), PersistError> {
+        Ok(())
+    }
+    fn load_state(&mut self, _r: &mut dyn Read) -> Result<(), PersistError> {
+        Ok(())
+    }
+}
+impl Agent for Constant {
+    fn state_dim(&self) -> usize {
+        1
+    }
+    fn action_dim(&self) -> usize {
+        1
+    }
+    fn act(&mut self, _s: &[Real], mode: Mode, rng: &mut dyn Rng) -> Result<Vec<Real>, AgentError> {
+        Ok(vec![if mode == Mode::Explore { rng.random::<f32>() } else { 0.5 }])
+    }
+    fn observe(&mut self, _t: Transition<'_>) -> Result<(), AgentError> {
+        Ok(())
+    }
+    fn update(&mut self, _rng: &mut dyn Rng) -> Result<Option<UpdateStats>, AgentError> {
+        Ok(None)
+    }
+    fn save(&self, _dir: &std::path::Path) -> Result<(), AgentError> {
+        Ok(())
+    }
+    fn load(&mut self, _dir: &std::path::Path) -> Result<(), AgentError> {
+        Ok(())
+    }
+}
+
+struct OneCategory;
+impl Persist for OneCategory {
+    fn save_state(&self, _w: &mut dyn Write) -> Result<(), PersistError> {
+        Ok(())
+    }
+    fn load_state(&mut self, _r: &mut dyn Read) -> Result<(), PersistError> {
+        Ok(())
+    }
+}
+impl Clusterer for OneCategory {
+    fn input_dim(&self) -> usize {
+        1
+    }
+    fn state_dim(&self) -> usize {
+        2
+    }
+    fn encode(&self, x: &[Real], out: &mut [Real]) -> Result<(), ClusterError> {
+        out[0] = x[0];
+        out[1] = 1.0 - x[0];
+        Ok(())
+    }
+    fn learn(&mut self, x: &[Real]) -> Result<Resonance, ClusterError> {
+        self.classify(x)
+    }
+    fn classify(&self, _x: &[Real]) -> Result<Resonance, ClusterError> {
+        Ok(Resonance { category: 0, match_value: 1.0, created: false, resonant: true })
+    }
+    fn write_prototype(&self, category: usize, out: &mut [Real]) -> Result<(), ClusterError> {
+        if category != 0 {
+            return Err(ClusterError::UnknownCategory { category, count: 1 });
+        }
+        out.fill(0.5);
+        Ok(())
+    }
+    fn n_categories(&self) -> usize {
+        1
+    }
+}
+
+#[test]
+fn traits_are_object_safe_and_send() {
+    let spec = EnvSpec::new(1, 1, vec![-5.0], vec![5.0]).unwrap();
+    let mut env: Box<dyn Env> = Box::new(Line { spec, x: 0.0 });
+    let mut agent: Box<dyn Agent> = Box::new(Constant);
+    let mut clusterer: Option<Box<dyn Clusterer>> = Some(Box::new(OneCategory));
+    let mut rng = rng::stream(7, "test");
+    let obs = env.reset(None).unwrap();
+    let a = agent.act(&obs, Mode::Greedy, &mut rng).unwrap();
+    let step = env.step(&[3.0]).unwrap();
+    assert_eq!(step.obs, vec![1.0]);
+    assert_eq!(step.info.action_clipped, 1);
+    assert_eq!(a, vec![0.5]);
+    let c = clusterer.as_mut().unwrap();
+    assert_eq!(c.learn(&[0.3]).unwrap().category, 0);
+    fn is_send<T: Send + ?Sized>(_: &T) {}
+    is_send(&env);
+    is_send(&agent);
+}
+
+#[test]
+fn check_action_rejects_nan_and_wrong_length() {
+    let mut out = [0.0; 2];
+    assert!(matches!(check_action(&[0.0], 2, &mut out), Err(EnvError::ActionLength { got: 1, expected: 2 })));
+    assert!(matches!(check_action(&[0.0, f32::NAN], 2, &mut out), Err(EnvError::ActionNan { index: 1 })));
+    assert_eq!(check_action(&[-1.5, 0.25], 2, &mut out).unwrap(), 1);
+    assert_eq!(out, [-1.0, 0.25]);
+}
+
+#[test]
+fn normalise_maps_bounds_and_counts_clips() {
+    let spec = EnvSpec::new(3, 1, vec![0.0, -1.0, 10.0], vec![60.0, 1.0, 20.0]).unwrap();
+    let mut out = [0.0; 3];
+    // 30/60 = 0.5; (0 - -1)/2 = 0.5; 25 is above 20 → 1, clipped.
+    assert_eq!(spec.normalise_into(&[30.0, 0.0, 25.0], &mut out).unwrap(), 1);
+    assert_eq!(out, [0.5, 0.5, 1.0]);
+    let err = spec.normalise_into(&[30.0, f32::INFINITY, 15.0], &mut out).unwrap_err();
+    assert_eq!(err, SpecError::NonFinite { what: "observation", index: 1, value: f32::INFINITY });
+}
+
+#[test]
+fn spec_rejects_bad_bounds() {
+    assert_eq!(
+        EnvSpec::new(2, 1, vec![0.0, 1.0], vec![1.0, 1.0]).unwrap_err(),
+        SpecError::BadBounds { index: 1, low: 1.0, high: 1.0 }
+    );
+    assert!(matches!(EnvSpec::new(2, 1, vec![0.0], vec![1.0, 1.0]), Err(SpecError::BoundsLength { .. })));
+    assert!(matches!(EnvSpec::new(1, 0, vec![0.0], vec![1.0]), Err(SpecError::ZeroDim { field: "act_dim" })));
+}
+
+#[test]
+fn persist_helpers_round_trip_exactly() {
+    let mut buf = Vec::new();
+    write_header(&mut buf, b"TESTTEST", 3).unwrap();
+    write_u64(&mut buf, u64::MAX - 1).unwrap();
+    let xs = [0.1f32, -0.0, f32::MIN_POSITIVE, 1e-45];
+    write_f32s(&mut buf, &xs).unwrap();
+    let mut g = rng::stream(1, "x");
+    write_value(&mut buf, &g).unwrap();
+    let mut r = buf.as_slice();
+    read_header(&mut r, b"TESTTEST", 3, "t").unwrap();
+    assert_eq!(read_u64(&mut r).unwrap(), u64::MAX - 1);
+    let back = read_f32s(&mut r, 10, "xs").unwrap();
+    assert_eq!(
+        back.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+        xs.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+    );
+    let mut h: rng::RlRng = read_value(&mut r, "rng").unwrap();
+    assert_eq!(g.random::<u64>(), h.random::<u64>());
+    let mut bad = Vec::new();
+    write_header(&mut bad, b"TESTTEST", 2).unwrap();
+    assert!(matches!(
+        read_header(&mut bad.as_slice(), b"TESTTEST", 3, "t"),
+        Err(PersistError::Format { .. })
+    ));
+}
+
+#[test]
+fn streams_are_independent_and_repeatable() {
+    let a: u64 = rng::stream(5, "env").random();
+    let b: u64 = rng::stream(5, "env").random();
+    let c: u64 = rng::stream(5, "ddpg.noise").random();
+    let d: u64 = rng::stream(6, "env").random();
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+    assert_ne!(a, d);
+    // SplitMix64 reference value for input 0 (Vigna's splitmix64.c first output).
+    assert_eq!(rng::splitmix64(0), 0xe220_a839_7b1d_cdaf);
+}
+
+#[test]
+fn atomic_write_replaces_whole_file_or_nothing() {
+    let dir = std::env::temp_dir().join(format!("rlcore-atomic-{}", std::process::id()));
+    let path = dir.join("f.txt");
+    io::write_atomic(&path, b"first").unwrap();
+    let failed: Result<(), std::io::Error> = io::write_atomic_with(&path, |w| {
+        w.write_all(b"partial")?;
+        Err(std::io::Error::other("boom"))
+    });
+    assert!(failed.is_err());
+    assert_eq!(std::fs::read(&path).unwrap(), b"first");
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "temp file cleaned up");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

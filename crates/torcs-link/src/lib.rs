@@ -1,0 +1,1 @@
+//! `torcs-link`: under construction.

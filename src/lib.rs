@@ -1,0 +1,11 @@
+//! artpilot: Fuzzy ART + DDPG (+ curiosity) obstacle avoidance, a reproduction of Ye & Zhou.
+//!
+//! This facade re-exports every crate of the workspace.
+
+pub use curiosity;
+pub use ddpg;
+pub use fuzzy_art;
+pub use rl_core;
+pub use runner;
+pub use sim2d;
+pub use torcs_link;
