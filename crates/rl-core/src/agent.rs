@@ -43,6 +43,8 @@ pub trait Agent: Persist + Send {
     fn state_dim(&self) -> usize;
     /// Length of the actions it returns.
     fn action_dim(&self) -> usize;
+    /// Called at every episode start: resets per-episode state such as Ornstein-Uhlenbeck noise.
+    fn begin_episode(&mut self);
     /// Chooses an action for `state`; randomness comes only from `rng`.
     ///
     /// # Errors

@@ -57,6 +57,7 @@ impl Agent for Constant {
     fn action_dim(&self) -> usize {
         1
     }
+    fn begin_episode(&mut self) {}
     fn act(&mut self, _s: &[Real], mode: Mode, rng: &mut dyn Rng) -> Result<Vec<Real>, AgentError> {
         Ok(vec![if mode == Mode::Explore { rng.random::<f32>() } else { 0.5 }])
     }
