@@ -1,1 +1,12 @@
-//! `curiosity`: under construction.
+#![doc = include_str!("../README.md")]
+
+mod error;
+mod params;
+mod shaper;
+
+pub use error::{CuriosityError, ParamsError};
+pub use params::{CuriosityParams, CuriosityValidParams, Weights};
+pub use shaper::{PrototypeCuriosity, RewardShaper, ShapeInput, Shaped, curiosity_distance};
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,49 @@
+//! Errors of the curiosity crate.
+
+/// A [`crate::CuriosityParams`] value is out of range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ParamsError {
+    /// A fixed weight is not a finite number.
+    #[error("curiosity.weights.fixed.{field} = {value}: must be a finite number")]
+    NonFiniteWeight {
+        /// `eta` or `xi`.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// The normaliser's epsilon is not a finite number > 0.
+    #[error("curiosity.epsilon = {value}: must be a finite number > 0")]
+    Epsilon {
+        /// The value given.
+        value: f64,
+    },
+}
+
+/// Failure to shape a reward.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum CuriosityError {
+    /// The encoded input and the prototype have different lengths.
+    #[error("encoded input has length {encoded}, prototype has length {prototype}")]
+    Length {
+        /// Length of I.
+        encoded: usize,
+        /// Length of w_J.
+        prototype: usize,
+    },
+    /// A value fed to the shaper is NaN or infinite.
+    #[error("{what} is not finite: {value}")]
+    NonFinite {
+        /// Which input.
+        what: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// The match value P_J is outside [0, 1].
+    #[error("match value P_J = {value} is outside [0, 1]")]
+    MatchOutOfRange {
+        /// The value.
+        value: f64,
+    },
+}

@@ -1,0 +1,142 @@
+//! The [`RewardShaper`] trait and the prototype-distance curiosity of eq. 9–11.
+
+use std::io::{Read, Write};
+
+use rl_core::persist::{read_header, read_value, write_header, write_value};
+use rl_core::{Persist, PersistError, Real, Resonance};
+
+use crate::{CuriosityError, CuriosityValidParams, Weights};
+
+/// What a shaper sees of one step: the external reward and the resonance of the state reached.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShapeInput<'a> {
+    /// The environment's reward r_ext of the step.
+    pub external: f64,
+    /// The clusterer's resonance for the observation reached (its `match_value` is P_J).
+    pub resonance: Resonance,
+    /// The encoded observation I (complement coded for Fuzzy ART).
+    pub encoded: &'a [Real],
+    /// The winning prototype w_J after learning (the state the agent sees).
+    pub prototype: &'a [Real],
+}
+
+/// The shaped reward and its parts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Shaped {
+    /// r = η·r_ext + ξ·C (eq. 10), what the agent learns from.
+    pub reward: f64,
+    /// The curiosity term as used (C, or C divided by the running RMS when normalising).
+    pub curiosity: f64,
+    /// The raw curiosity C = ‖I − w_J‖₂ (eq. 9).
+    pub raw_curiosity: f64,
+    /// η used.
+    pub eta: f64,
+    /// ξ used.
+    pub xi: f64,
+}
+
+/// Turns an external reward into the reward an agent learns from, given the clusterer's view.
+pub trait RewardShaper: Persist + Send {
+    /// Shapes one step's reward (and updates any running statistics).
+    ///
+    /// # Errors
+    /// Inputs of different lengths, non-finite values or a match value outside [0, 1].
+    fn shape(&mut self, input: ShapeInput<'_>) -> Result<Shaped, CuriosityError>;
+}
+
+/// C = ‖I − w‖₂ (eq. 9), summed in index order in f64.
+///
+/// # Errors
+/// Different lengths, or a non-finite component.
+pub fn curiosity_distance(encoded: &[Real], prototype: &[Real]) -> Result<f64, CuriosityError> {
+    if encoded.len() != prototype.len() {
+        return Err(CuriosityError::Length { encoded: encoded.len(), prototype: prototype.len() });
+    }
+    let mut sum = 0.0f64;
+    for (&i, &w) in encoded.iter().zip(prototype) {
+        if !i.is_finite() {
+            return Err(CuriosityError::NonFinite { what: "encoded input", value: f64::from(i) });
+        }
+        if !w.is_finite() {
+            return Err(CuriosityError::NonFinite { what: "prototype", value: f64::from(w) });
+        }
+        let d = f64::from(i) - f64::from(w);
+        sum += d * d;
+    }
+    Ok(sum.sqrt())
+}
+
+/// The paper's curiosity shaper: r = η·r_ext + ξ·C with C the prototype distance (eq. 9–11).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PrototypeCuriosity {
+    params: CuriosityValidParams,
+    /// Number of C values seen (normaliser).
+    count: u64,
+    /// Running mean of C² (normaliser).
+    mean_square: f64,
+}
+
+const TAG: &[u8; 8] = b"CURIOSTY";
+const VERSION: u32 = 1;
+
+impl PrototypeCuriosity {
+    /// A shaper with checked parameters and an empty normaliser.
+    pub fn new(params: CuriosityValidParams) -> Self {
+        Self { params, count: 0, mean_square: 0.0 }
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &CuriosityValidParams {
+        &self.params
+    }
+
+    /// Number of steps shaped so far.
+    pub fn count(&self) -> u64 {
+        self.count
+    }
+}
+
+impl RewardShaper for PrototypeCuriosity {
+    fn shape(&mut self, input: ShapeInput<'_>) -> Result<Shaped, CuriosityError> {
+        if !input.external.is_finite() {
+            return Err(CuriosityError::NonFinite { what: "external reward", value: input.external });
+        }
+        let p = f64::from(input.resonance.match_value);
+        if !p.is_finite() {
+            return Err(CuriosityError::NonFinite { what: "match value", value: p });
+        }
+        if !(0.0..=1.0).contains(&p) {
+            return Err(CuriosityError::MatchOutOfRange { value: p });
+        }
+        let raw = curiosity_distance(input.encoded, input.prototype)?;
+        let p_ = self.params.params();
+        let curiosity = if p_.normalise {
+            self.count += 1;
+            self.mean_square += (raw * raw - self.mean_square) / self.count as f64;
+            raw / (self.mean_square.sqrt() + p_.epsilon)
+        } else {
+            self.count += 1;
+            raw
+        };
+        let (eta, xi) = match p_.weights {
+            Weights::Match => (p, 1.0 - p),
+            Weights::Fixed { eta, xi } => (eta, xi),
+        };
+        Ok(Shaped { reward: eta * input.external + xi * curiosity, curiosity, raw_curiosity: raw, eta, xi })
+    }
+}
+
+impl Persist for PrototypeCuriosity {
+    fn save_state(&self, w: &mut dyn Write) -> Result<(), PersistError> {
+        write_header(w, TAG, VERSION)?;
+        write_value(w, &(self.count, self.mean_square.to_bits()))
+    }
+
+    fn load_state(&mut self, r: &mut dyn Read) -> Result<(), PersistError> {
+        read_header(r, TAG, VERSION, "curiosity")?;
+        let (count, bits): (u64, u64) = read_value(r, "curiosity")?;
+        self.count = count;
+        self.mean_square = f64::from_bits(bits);
+        Ok(())
+    }
+}
