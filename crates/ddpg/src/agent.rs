@@ -1,0 +1,395 @@
+//! The DDPG agent (Lillicrap et al. 2015, Algorithm 1; DESIGN §4).
+
+use rand::{Rng, RngExt};
+use rl_core::{AgentError, Mode, Real, Transition, UpdateStats};
+
+use crate::adam::Adam;
+use crate::error::DdpgError;
+use crate::kernels;
+use crate::mlp::{Activation, Mlp, MlpWorkspace};
+use crate::noise::{GaussianNoise, Noise, OrnsteinUhlenbeck};
+use crate::params::{DdpgValidParams, NoiseParams};
+use crate::replay::{Batch, ReplayBuffer};
+use crate::train::{actor_loss_grad, bellman_targets, concat_columns, critic_loss_grad};
+
+/// Bound of the uniform initialisation of both networks' last layers (Lillicrap et al. 2015, §7).
+pub const FINAL_LAYER_BOUND: f32 = 3e-3;
+
+/// Deep Deterministic Policy Gradient: actor μ (ReLU hidden layers, tanh output), critic Q on
+/// concat(state, action) (ReLU hidden layers, linear scalar output), their targets, Adam, replay
+/// and exploration noise.
+///
+/// One [`rl_core::Agent::update`] = one mini-batch: the critic step on eq. 8 first, then the actor
+/// step on eq. 7 through the *updated* critic, then the soft update of both targets. The reported
+/// `policy_loss` is −mean Q(s, μ(s)) evaluated with that updated critic and the actor before its
+/// step, i.e. exactly the objective whose gradient the actor step follows.
+#[derive(Clone, Debug)]
+pub struct Ddpg {
+    pub(crate) params: DdpgValidParams,
+    pub(crate) state_dim: usize,
+    pub(crate) action_dim: usize,
+    pub(crate) actor: Mlp,
+    pub(crate) actor_target: Mlp,
+    pub(crate) critic: Mlp,
+    pub(crate) critic_target: Mlp,
+    pub(crate) actor_adam: Adam,
+    pub(crate) critic_adam: Adam,
+    pub(crate) replay: ReplayBuffer,
+    pub(crate) noise: Noise,
+    pub(crate) explore_steps: u64,
+    pub(crate) updates: u64,
+    pub(crate) clipped_actions: u64,
+    ws_actor: MlpWorkspace,
+    ws_critic: MlpWorkspace,
+    ws_act: MlpWorkspace,
+    actor_grad: Vec<f32>,
+    critic_grad: Vec<f32>,
+    dloss_da: Vec<f32>,
+    targets: Vec<f32>,
+    noise_buf: Vec<f32>,
+    batch: Batch,
+}
+
+impl Ddpg {
+    /// Builds an agent, drawing the initial weights from `rng` (actor first, then critic); the
+    /// targets start equal to the online networks.
+    ///
+    /// # Errors
+    /// [`DdpgError::ZeroDim`] for a state or action dimension of 0.
+    pub fn new(
+        params: DdpgValidParams,
+        state_dim: usize,
+        action_dim: usize,
+        rng: &mut dyn Rng,
+    ) -> Result<Self, DdpgError> {
+        for (what, v) in [("state_dim", state_dim), ("action_dim", action_dim)] {
+            if v == 0 {
+                return Err(DdpgError::ZeroDim { what });
+            }
+        }
+        let hidden = &params.hidden;
+        let acts = |last| {
+            let mut v = vec![Activation::Relu; hidden.len()];
+            v.push(last);
+            v
+        };
+        let sizes = |inp, out| {
+            let mut v = vec![inp];
+            v.extend_from_slice(hidden);
+            v.push(out);
+            v
+        };
+        let mut actor = Mlp::new(&sizes(state_dim, action_dim), &acts(Activation::Tanh))
+            .ok_or(DdpgError::ZeroDim { what: "hidden layer" })?;
+        let mut critic = Mlp::new(&sizes(state_dim + action_dim, 1), &acts(Activation::Linear))
+            .ok_or(DdpgError::ZeroDim { what: "hidden layer" })?;
+        actor.init_uniform(rng, FINAL_LAYER_BOUND);
+        critic.init_uniform(rng, FINAL_LAYER_BOUND);
+        let (b1, b2, eps) = (params.adam_beta1, params.adam_beta2, params.adam_eps);
+        let actor_adam = Adam::new(actor.n_params(), params.actor_lr, b1, b2, eps);
+        let critic_adam = Adam::new(critic.n_params(), params.critic_lr, b1, b2, eps);
+        let noise = match params.noise {
+            NoiseParams::Gaussian { sigma } => Noise::Gaussian(GaussianNoise::new(sigma)),
+            NoiseParams::OrnsteinUhlenbeck { theta, sigma, dt } => {
+                Noise::OrnsteinUhlenbeck(OrnsteinUhlenbeck::new(action_dim, theta, sigma, dt))
+            }
+        };
+        let bs = params.batch_size;
+        Ok(Self {
+            replay: ReplayBuffer::new(params.replay_capacity, state_dim, action_dim)?,
+            ws_actor: actor.workspace(bs),
+            ws_critic: critic.workspace(bs),
+            ws_act: actor.workspace(1),
+            actor_grad: vec![0.0; actor.n_params()],
+            critic_grad: vec![0.0; critic.n_params()],
+            dloss_da: vec![0.0; action_dim * bs],
+            targets: vec![0.0; bs],
+            noise_buf: vec![0.0; action_dim],
+            batch: Batch::new(bs, state_dim, action_dim),
+            actor_target: actor.clone(),
+            critic_target: critic.clone(),
+            actor,
+            critic,
+            actor_adam,
+            critic_adam,
+            noise,
+            params,
+            state_dim,
+            action_dim,
+            explore_steps: 0,
+            updates: 0,
+            clipped_actions: 0,
+        })
+    }
+
+    /// The checked parameters.
+    pub fn params(&self) -> &DdpgValidParams {
+        &self.params
+    }
+
+    /// The online actor μ.
+    pub fn actor(&self) -> &Mlp {
+        &self.actor
+    }
+
+    /// The online critic Q.
+    pub fn critic(&self) -> &Mlp {
+        &self.critic
+    }
+
+    /// The target actor μ'.
+    pub fn actor_target(&self) -> &Mlp {
+        &self.actor_target
+    }
+
+    /// The target critic Q'.
+    pub fn critic_target(&self) -> &Mlp {
+        &self.critic_target
+    }
+
+    /// The actor's optimiser.
+    pub fn actor_adam(&self) -> &Adam {
+        &self.actor_adam
+    }
+
+    /// The critic's optimiser.
+    pub fn critic_adam(&self) -> &Adam {
+        &self.critic_adam
+    }
+
+    /// The replay buffer.
+    pub fn replay(&self) -> &ReplayBuffer {
+        &self.replay
+    }
+
+    /// Explore actions chosen so far (the first `warmup_steps` are uniform random).
+    pub fn explore_steps(&self) -> u64 {
+        self.explore_steps
+    }
+
+    /// Updates done so far.
+    pub fn updates(&self) -> u64 {
+        self.updates
+    }
+
+    /// Action components that μ(s) + noise pushed outside [−1, 1] and that were clipped (DESIGN §4).
+    pub fn clipped_actions(&self) -> u64 {
+        self.clipped_actions
+    }
+
+    /// [`rl_core::Agent::act`] into a caller's buffer (no allocation).
+    ///
+    /// # Errors
+    /// A state or `out` of the wrong length, or a non-finite state value.
+    pub fn act_into(
+        &mut self,
+        state: &[Real],
+        mode: Mode,
+        rng: &mut dyn Rng,
+        out: &mut [Real],
+    ) -> Result<(), DdpgError> {
+        check_vec("state", state, self.state_dim)?;
+        if out.len() != self.action_dim {
+            return Err(DdpgError::Length {
+                what: "action buffer",
+                got: out.len(),
+                expected: self.action_dim,
+            });
+        }
+        if mode == Mode::Explore && self.explore_steps < self.params.warmup_steps {
+            self.explore_steps += 1;
+            for o in out.iter_mut() {
+                *o = 2.0 * rng.random::<f32>() - 1.0;
+            }
+            return Ok(());
+        }
+        self.ws_act.input_mut(1).copy_from_slice(state);
+        self.actor.forward(&mut self.ws_act, 1);
+        out.copy_from_slice(self.ws_act.output(1));
+        if mode == Mode::Explore {
+            self.explore_steps += 1;
+            self.noise.sample(rng, &mut self.noise_buf);
+            for (o, &n) in out.iter_mut().zip(&self.noise_buf) {
+                let v = *o + n;
+                *o = if v > 1.0 {
+                    self.clipped_actions += 1;
+                    1.0
+                } else if v < -1.0 {
+                    self.clipped_actions += 1;
+                    -1.0
+                } else {
+                    v
+                };
+            }
+        }
+        Ok(())
+    }
+
+    /// The greedy actions μ(s) for a batch of states (state_dim × n, column-major) into `out`
+    /// (action_dim × n). Allocates a workspace for `n`.
+    ///
+    /// # Errors
+    /// Lengths that do not fit.
+    pub fn policy_batch(&self, states: &[Real], out: &mut [Real]) -> Result<(), DdpgError> {
+        let n = states.len() / self.state_dim;
+        if states.len() != n * self.state_dim || out.len() != n * self.action_dim {
+            return Err(DdpgError::Length {
+                what: "policy_batch out",
+                got: out.len(),
+                expected: n * self.action_dim,
+            });
+        }
+        let mut ws = self.actor.workspace(n);
+        ws.input_mut(n).copy_from_slice(states);
+        self.actor.forward(&mut ws, n);
+        out.copy_from_slice(ws.output(n));
+        Ok(())
+    }
+
+    /// One update (see [`Ddpg`]); `Ok(None)` until `warmup_steps` explore actions were taken and
+    /// the replay holds at least `batch_size` transitions. No allocation after the first call
+    /// (except on the error path).
+    ///
+    /// # Errors
+    /// A non-finite loss (nothing changed), gradient (nothing changed for that network) or weight
+    /// after an optimiser step, named by network, layer and tensor.
+    pub fn update_step(&mut self, rng: &mut dyn Rng) -> Result<Option<UpdateStats>, DdpgError> {
+        let bs = self.params.batch_size;
+        if self.explore_steps < self.params.warmup_steps || self.replay.len() < bs {
+            return Ok(None);
+        }
+        self.replay.sample(rng, &mut self.batch)?;
+        let (s, a) = (self.state_dim, self.action_dim);
+        // y = r + γ (1 − terminated) Q'(s', μ'(s')).
+        self.ws_actor.input_mut(bs).copy_from_slice(&self.batch.next_states);
+        self.actor_target.forward(&mut self.ws_actor, bs);
+        concat_columns(
+            &self.batch.next_states,
+            s,
+            self.ws_actor.output(bs),
+            a,
+            bs,
+            self.ws_critic.input_mut(bs),
+        );
+        self.critic_target.forward(&mut self.ws_critic, bs);
+        bellman_targets(
+            &self.batch.rewards,
+            &self.batch.terminated,
+            self.ws_critic.output(bs),
+            self.params.gamma,
+            &mut self.targets,
+        );
+        // Critic step on eq. 8.
+        let q_loss = critic_loss_grad(
+            &self.critic,
+            &mut self.ws_critic,
+            &self.batch.states,
+            &self.batch.actions,
+            &self.targets,
+            bs,
+            &mut self.critic_grad,
+        );
+        if !q_loss.is_finite() {
+            return Err(DdpgError::NonFiniteLoss { which: "q_loss", value: q_loss, update: self.updates });
+        }
+        check_net("gradient", "critic", &self.critic, &self.critic_grad, self.updates)?;
+        self.critic_adam.step(self.critic.params_mut(), &self.critic_grad);
+        check_net("weight", "critic", &self.critic, self.critic.params(), self.updates)?;
+        // Actor step on eq. 7 through the updated critic.
+        let policy_loss = actor_loss_grad(
+            &self.actor,
+            &self.critic,
+            &mut self.ws_actor,
+            &mut self.ws_critic,
+            &self.batch.states,
+            bs,
+            &mut self.dloss_da,
+            &mut self.actor_grad,
+        );
+        if !policy_loss.is_finite() {
+            return Err(DdpgError::NonFiniteLoss {
+                which: "policy_loss",
+                value: policy_loss,
+                update: self.updates,
+            });
+        }
+        check_net("gradient", "actor", &self.actor, &self.actor_grad, self.updates)?;
+        self.actor_adam.step(self.actor.params_mut(), &self.actor_grad);
+        check_net("weight", "actor", &self.actor, self.actor.params(), self.updates)?;
+        // Soft target updates θ' ← τθ + (1 − τ)θ'.
+        let tau = self.params.tau;
+        kernels::soft_update(self.critic_target.params_mut(), self.critic.params(), tau);
+        kernels::soft_update(self.actor_target.params_mut(), self.actor.params(), tau);
+        self.updates += 1;
+        Ok(Some(UpdateStats { q_loss, policy_loss }))
+    }
+
+    /// [`rl_core::Agent::observe`] with this crate's error.
+    ///
+    /// # Errors
+    /// Wrong lengths or non-finite values.
+    pub fn observe_transition(&mut self, t: &Transition<'_>) -> Result<(), DdpgError> {
+        self.replay.push(t)
+    }
+}
+
+pub(crate) fn check_vec(what: &'static str, v: &[Real], expected: usize) -> Result<(), DdpgError> {
+    if v.len() != expected {
+        return Err(DdpgError::Length { what, got: v.len(), expected });
+    }
+    if let Some((index, &value)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+        return Err(DdpgError::NonFinite { what, index, value });
+    }
+    Ok(())
+}
+
+fn check_net(
+    what: &'static str,
+    net: &'static str,
+    mlp: &Mlp,
+    v: &[f32],
+    update: u64,
+) -> Result<(), DdpgError> {
+    if kernels::all_finite(v) {
+        return Ok(());
+    }
+    let i = v.iter().position(|x| !x.is_finite()).unwrap_or(0);
+    let (layer, tensor, index) = mlp.locate(i);
+    Err(DdpgError::NonFiniteParam { what, net, layer, tensor, index, value: v[i], update })
+}
+
+impl rl_core::Agent for Ddpg {
+    fn state_dim(&self) -> usize {
+        self.state_dim
+    }
+
+    fn action_dim(&self) -> usize {
+        self.action_dim
+    }
+
+    fn begin_episode(&mut self) {
+        self.noise.reset();
+    }
+
+    fn act(&mut self, state: &[Real], mode: Mode, rng: &mut dyn Rng) -> Result<Vec<Real>, AgentError> {
+        let mut out = vec![0.0; self.action_dim];
+        self.act_into(state, mode, rng, &mut out)?;
+        Ok(out)
+    }
+
+    fn observe(&mut self, transition: Transition<'_>) -> Result<(), AgentError> {
+        Ok(self.observe_transition(&transition)?)
+    }
+
+    fn update(&mut self, rng: &mut dyn Rng) -> Result<Option<UpdateStats>, AgentError> {
+        Ok(self.update_step(rng)?)
+    }
+
+    fn save(&self, dir: &std::path::Path) -> Result<(), AgentError> {
+        Ok(self.save_model(dir)?)
+    }
+
+    fn load(&mut self, dir: &std::path::Path) -> Result<(), AgentError> {
+        Ok(self.load_model(dir)?)
+    }
+}

@@ -1,0 +1,306 @@
+//! Model files for users (safetensors + JSON metadata) and the whole training state (`Persist`).
+
+use std::collections::HashMap;
+use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
+
+use rl_core::persist::{
+    read_f32s_into, read_header, read_u64, read_value, write_f32s, write_header, write_u64, write_value,
+};
+use rl_core::{Persist, PersistError};
+use safetensors::{Dtype, SafeTensors, tensor::TensorView};
+use serde::{Deserialize, Serialize};
+
+use crate::agent::Ddpg;
+use crate::error::{DdpgError, format_err};
+use crate::mlp::{Activation, Mlp};
+use crate::noise::Noise;
+
+/// Version of the model files written by [`Ddpg::save_model`].
+pub const MODEL_FORMAT_VERSION: u32 = 1;
+/// Version of the training state written by [`Persist::save_state`].
+pub const STATE_FORMAT_VERSION: u32 = 1;
+/// Name of the weights file in a model directory.
+pub const WEIGHTS_FILE: &str = "model.safetensors";
+/// Name of the metadata file in a model directory.
+pub const METADATA_FILE: &str = "model.json";
+
+const STATE_TAG: &[u8; 8] = b"DDPGSTAT";
+
+/// One network's entry in `model.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NetMetadata {
+    /// Layer widths, input first.
+    pub sizes: Vec<usize>,
+    /// Activation after each linear layer.
+    pub activations: Vec<Activation>,
+}
+
+/// The contents of `model.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelMetadata {
+    /// [`MODEL_FORMAT_VERSION`].
+    pub format_version: u32,
+    /// Always "ddpg".
+    pub algorithm: String,
+    /// State (observation) width.
+    pub state_dim: usize,
+    /// Action width.
+    pub action_dim: usize,
+    /// Hidden layer widths of actor and critic.
+    pub hidden: Vec<usize>,
+    /// The actor μ: state → action.
+    pub actor: NetMetadata,
+    /// The critic Q: concat(state, action) → value.
+    pub critic: NetMetadata,
+    /// The weights file, next to this one.
+    pub weights_file: String,
+    /// How tensors are named and laid out.
+    pub layout: String,
+}
+
+const LAYOUT: &str = "{net}.{i}.weight: f32 [out, in] row-major (torch.nn.Linear), {net}.{i}.bias: f32 [out]; \
+                      i = 0-based linear layer; net = actor | critic";
+
+fn net_meta(m: &Mlp) -> NetMetadata {
+    NetMetadata { sizes: m.sizes().to_vec(), activations: m.activations().to_vec() }
+}
+
+fn le_bytes(v: impl Iterator<Item = f32>) -> Vec<u8> {
+    v.flat_map(f32::to_le_bytes).collect()
+}
+
+/// The tensors of `m` as (name, shape, little-endian bytes), weights transposed to [out, in] row-major.
+fn net_tensors(name: &str, m: &Mlp) -> Vec<(String, Vec<usize>, Vec<u8>)> {
+    let mut out = Vec::new();
+    for l in 0..m.n_layers() {
+        let (inp, o) = (m.sizes()[l], m.sizes()[l + 1]);
+        let w = &m.params()[m.weight_range(l)];
+        // Ours: (r, c) at r + c·o (column-major); PyTorch: (r, c) at r·inp + c.
+        let rows = le_bytes((0..o * inp).map(|k| w[(k / inp) + (k % inp) * o]));
+        out.push((format!("{name}.{l}.weight"), vec![o, inp], rows));
+        let b = le_bytes(m.params()[m.bias_range(l)].iter().copied());
+        out.push((format!("{name}.{l}.bias"), vec![o], b));
+    }
+    out
+}
+
+fn model_err(path: &Path, detail: impl Into<String>) -> DdpgError {
+    DdpgError::Model { path: path.to_path_buf(), detail: detail.into() }
+}
+
+fn read_net(st: &SafeTensors<'_>, name: &str, m: &mut Mlp, path: &Path) -> Result<(), DdpgError> {
+    for l in 0..m.n_layers() {
+        let (inp, o) = (m.sizes()[l], m.sizes()[l + 1]);
+        for (suffix, shape) in [("weight", vec![o, inp]), ("bias", vec![o])] {
+            let key = format!("{name}.{l}.{suffix}");
+            let t = st.tensor(&key).map_err(|e| model_err(path, format!("{key}: {e}")))?;
+            if t.dtype() != Dtype::F32 || t.shape() != shape.as_slice() {
+                return Err(model_err(
+                    path,
+                    format!("{key} is {:?} {:?}, expected F32 {shape:?}", t.dtype(), t.shape()),
+                ));
+            }
+            let vals: Vec<f32> =
+                t.data().chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
+            if let Some(k) = vals.iter().position(|v| !v.is_finite()) {
+                return Err(model_err(path, format!("{key}[{k}] is not finite: {}", vals[k])));
+            }
+            if suffix == "weight" {
+                let r = m.weight_range(l);
+                let w = &mut m.params_mut()[r];
+                for (k, v) in vals.into_iter().enumerate() {
+                    w[(k / inp) + (k % inp) * o] = v;
+                }
+            } else {
+                let r = m.bias_range(l);
+                m.params_mut()[r].copy_from_slice(&vals);
+            }
+        }
+    }
+    Ok(())
+}
+
+impl Ddpg {
+    /// The metadata [`Ddpg::save_model`] writes.
+    pub fn model_metadata(&self) -> ModelMetadata {
+        ModelMetadata {
+            format_version: MODEL_FORMAT_VERSION,
+            algorithm: "ddpg".into(),
+            state_dim: self.state_dim,
+            action_dim: self.action_dim,
+            hidden: self.params.hidden.clone(),
+            actor: net_meta(&self.actor),
+            critic: net_meta(&self.critic),
+            weights_file: WEIGHTS_FILE.into(),
+            layout: LAYOUT.into(),
+        }
+    }
+
+    /// Writes the online actor and critic to `dir/model.safetensors` (tensors `actor.{i}.weight`
+    /// [out, in] row-major as `torch.nn.Linear` stores them, `actor.{i}.bias` [out], the same for
+    /// `critic`) and `dir/model.json` ([`ModelMetadata`]), each atomically, weights first.
+    ///
+    /// # Errors
+    /// I/O failures.
+    pub fn save_model(&self, dir: &Path) -> Result<(), DdpgError> {
+        let mut tensors = net_tensors("actor", &self.actor);
+        tensors.extend(net_tensors("critic", &self.critic));
+        let views: Vec<(String, TensorView<'_>)> = tensors
+            .iter()
+            .map(|(n, s, b)| TensorView::new(Dtype::F32, s.clone(), b).map(|v| (n.clone(), v)))
+            .collect::<Result<_, _>>()
+            .map_err(|e| model_err(dir, e.to_string()))?;
+        let info = HashMap::from([("format".to_string(), "pt".to_string())]);
+        let bytes = safetensors::serialize(views, Some(info)).map_err(|e| model_err(dir, e.to_string()))?;
+        let wpath = dir.join(WEIGHTS_FILE);
+        rl_core::io::write_atomic(&wpath, &bytes).map_err(|source| DdpgError::Io { path: wpath, source })?;
+        let json =
+            serde_json::to_vec_pretty(&self.model_metadata()).map_err(|e| model_err(dir, e.to_string()))?;
+        let mpath = dir.join(METADATA_FILE);
+        rl_core::io::write_atomic(&mpath, &json).map_err(|source| DdpgError::Io { path: mpath, source })?;
+        Ok(())
+    }
+
+    /// Loads a model written by [`Ddpg::save_model`] into the online and target networks (the
+    /// targets are set equal to the loaded networks; optimiser state, replay and counters are kept).
+    ///
+    /// # Errors
+    /// I/O failures, another format version, or shapes that differ from this agent's.
+    pub fn load_model(&mut self, dir: &Path) -> Result<(), DdpgError> {
+        let read = |p: PathBuf| std::fs::read(&p).map_err(|source| DdpgError::Io { path: p, source });
+        let mpath = dir.join(METADATA_FILE);
+        let meta: ModelMetadata =
+            serde_json::from_slice(&read(mpath.clone())?).map_err(|e| model_err(&mpath, e.to_string()))?;
+        if meta.format_version != MODEL_FORMAT_VERSION {
+            return Err(model_err(
+                &mpath,
+                format!("format_version {}, expected {MODEL_FORMAT_VERSION}", meta.format_version),
+            ));
+        }
+        let mine = self.model_metadata();
+        for (what, theirs, ours) in
+            [("actor", &meta.actor, &mine.actor), ("critic", &meta.critic, &mine.critic)]
+        {
+            if theirs != ours {
+                return Err(model_err(&mpath, format!("{what} is {theirs:?}, this agent has {ours:?}")));
+            }
+        }
+        let wpath = dir.join(&meta.weights_file);
+        let bytes = read(wpath.clone())?;
+        let st = SafeTensors::deserialize(&bytes).map_err(|e| model_err(&wpath, e.to_string()))?;
+        let mut actor = self.actor.clone();
+        let mut critic = self.critic.clone();
+        read_net(&st, "actor", &mut actor, &wpath)?;
+        read_net(&st, "critic", &mut critic, &wpath)?;
+        self.actor_target = actor.clone();
+        self.critic_target = critic.clone();
+        self.actor = actor;
+        self.critic = critic;
+        Ok(())
+    }
+}
+
+/// Counters and small state of a checkpoint.
+#[derive(Serialize, Deserialize)]
+struct StateMeta {
+    state_dim: usize,
+    action_dim: usize,
+    hidden: Vec<usize>,
+    batch_size: usize,
+    explore_steps: u64,
+    updates: u64,
+    clipped_actions: u64,
+    actor_adam_steps: u64,
+    critic_adam_steps: u64,
+    ou_state: Option<Vec<f64>>,
+}
+
+impl Persist for Ddpg {
+    /// Writes everything needed to continue bit-identically: counters, noise state, the four
+    /// networks, both optimisers' moments and step counts, and the filled part of the replay buffer.
+    fn save_state(&self, w: &mut dyn Write) -> Result<(), PersistError> {
+        write_header(w, STATE_TAG, STATE_FORMAT_VERSION)?;
+        let meta = StateMeta {
+            state_dim: self.state_dim,
+            action_dim: self.action_dim,
+            hidden: self.params.hidden.clone(),
+            batch_size: self.params.batch_size,
+            explore_steps: self.explore_steps,
+            updates: self.updates,
+            clipped_actions: self.clipped_actions,
+            actor_adam_steps: self.actor_adam.steps(),
+            critic_adam_steps: self.critic_adam.steps(),
+            ou_state: match &self.noise {
+                Noise::OrnsteinUhlenbeck(n) => Some(n.state().to_vec()),
+                Noise::Gaussian(_) => None,
+            },
+        };
+        write_value(w, &meta)?;
+        for net in [&self.actor, &self.actor_target, &self.critic, &self.critic_target] {
+            write_f32s(w, net.params())?;
+        }
+        for adam in [&self.actor_adam, &self.critic_adam] {
+            write_f32s(w, adam.first_moments())?;
+            write_f32s(w, adam.second_moments())?;
+        }
+        self.replay.save_state(w)?;
+        write_u64(w, u64::from_le_bytes(*b"DDPG-END"))?;
+        Ok(())
+    }
+
+    /// Restores a state written by [`Persist::save_state`] of an agent with the same dimensions,
+    /// hidden sizes, batch size and replay capacity.
+    fn load_state(&mut self, r: &mut dyn Read) -> Result<(), PersistError> {
+        read_header(r, STATE_TAG, STATE_FORMAT_VERSION, "ddpg")?;
+        let meta: StateMeta = read_value(r, "ddpg counters")?;
+        if (meta.state_dim, meta.action_dim, &meta.hidden, meta.batch_size)
+            != (self.state_dim, self.action_dim, &self.params.hidden, self.params.batch_size)
+        {
+            return Err(format_err(
+                "ddpg",
+                format!(
+                    "state for dims {}/{}, hidden {:?}, batch {}; this agent has {}/{}, {:?}, {}",
+                    meta.state_dim,
+                    meta.action_dim,
+                    meta.hidden,
+                    meta.batch_size,
+                    self.state_dim,
+                    self.action_dim,
+                    self.params.hidden,
+                    self.params.batch_size
+                ),
+            ));
+        }
+        match (&mut self.noise, &meta.ou_state) {
+            (Noise::OrnsteinUhlenbeck(n), Some(s)) if s.len() == n.state().len() => {
+                n.state_mut().copy_from_slice(s)
+            }
+            (Noise::Gaussian(_), None) => {}
+            _ => return Err(format_err("ddpg", "noise kind or size differs from this agent's")),
+        }
+        read_f32s_into(r, self.actor.params_mut(), "actor")?;
+        read_f32s_into(r, self.actor_target.params_mut(), "actor_target")?;
+        read_f32s_into(r, self.critic.params_mut(), "critic")?;
+        read_f32s_into(r, self.critic_target.params_mut(), "critic_target")?;
+        for (adam, steps, what) in [
+            (&mut self.actor_adam, meta.actor_adam_steps, "actor adam"),
+            (&mut self.critic_adam, meta.critic_adam_steps, "critic adam"),
+        ] {
+            let (m, v, t) = adam.state_mut();
+            read_f32s_into(r, m, what)?;
+            read_f32s_into(r, v, what)?;
+            *t = steps;
+        }
+        self.replay.load_state(r)?;
+        if read_u64(r)? != u64::from_le_bytes(*b"DDPG-END") {
+            return Err(format_err("ddpg", "missing end marker"));
+        }
+        self.explore_steps = meta.explore_steps;
+        self.updates = meta.updates;
+        self.clipped_actions = meta.clipped_actions;
+        Ok(())
+    }
+}

@@ -1,0 +1,171 @@
+//! Errors of the crate.
+
+use std::path::PathBuf;
+
+use rl_core::{AgentError, PersistError, Real};
+
+/// An invalid hyper-parameter: each names the field, the allowed range and the value.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ParamsError {
+    /// `hidden` is empty.
+    #[error("hidden must list at least one layer width, got []")]
+    NoHiddenLayers,
+    /// A hidden layer of 0 units.
+    #[error("hidden[{layer}] = 0: every layer needs at least 1 unit")]
+    ZeroUnits {
+        /// Index in `hidden`.
+        layer: usize,
+    },
+    /// A learning rate not in (0, ∞).
+    #[error("{field} = {value}: a learning rate must be finite and > 0")]
+    LearningRate {
+        /// `actor_lr` or `critic_lr`.
+        field: &'static str,
+        /// The value.
+        value: f32,
+    },
+    /// An Adam decay rate not in [0, 1).
+    #[error("{field} = {value}: must be in [0, 1)")]
+    AdamBeta {
+        /// `adam_beta1` or `adam_beta2`.
+        field: &'static str,
+        /// The value.
+        value: f32,
+    },
+    /// `adam_eps` not in (0, ∞).
+    #[error("adam_eps = {value}: must be finite and > 0")]
+    AdamEps {
+        /// The value.
+        value: f32,
+    },
+    /// `gamma` not in [0, 1].
+    #[error("gamma = {value}: must be in [0, 1]")]
+    Gamma {
+        /// The value.
+        value: f32,
+    },
+    /// `tau` not in (0, 1].
+    #[error("tau = {value}: must be in (0, 1]")]
+    Tau {
+        /// The value.
+        value: f32,
+    },
+    /// `batch_size` = 0.
+    #[error("batch_size = 0: must be at least 1")]
+    ZeroBatch,
+    /// `replay_capacity` = 0.
+    #[error("replay_capacity = 0: must be at least 1")]
+    ZeroCapacity,
+    /// `batch_size` larger than `replay_capacity`.
+    #[error("batch_size = {batch_size} exceeds replay_capacity = {capacity}: must be ≤ replay_capacity")]
+    BatchExceedsCapacity {
+        /// The batch size.
+        batch_size: usize,
+        /// The replay capacity.
+        capacity: usize,
+    },
+    /// A noise parameter out of range.
+    #[error("noise.{field} = {value}: must be {allowed}")]
+    Noise {
+        /// `sigma`, `theta` or `dt`.
+        field: &'static str,
+        /// The allowed range.
+        allowed: &'static str,
+        /// The value.
+        value: f64,
+    },
+}
+
+/// Failure of a [`crate::Ddpg`] or one of its parts.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum DdpgError {
+    /// Invalid hyper-parameters.
+    #[error(transparent)]
+    Params(#[from] ParamsError),
+    /// A dimension of 0 (`state_dim`, `action_dim`).
+    #[error("{what} must be at least 1")]
+    ZeroDim {
+        /// Which dimension.
+        what: &'static str,
+    },
+    /// A vector of the wrong length.
+    #[error("{what} has length {got}, expected {expected}")]
+    Length {
+        /// What was checked.
+        what: &'static str,
+        /// Length given.
+        got: usize,
+        /// Length wanted.
+        expected: usize,
+    },
+    /// A NaN or infinite input.
+    #[error("{what}[{index}] is not finite: {value}")]
+    NonFinite {
+        /// What was checked.
+        what: &'static str,
+        /// Index of the value.
+        index: usize,
+        /// The value.
+        value: Real,
+    },
+    /// A loss became NaN or infinite; nothing was updated.
+    #[error("{which} is not finite ({value}) at update {update}; no parameter was changed")]
+    NonFiniteLoss {
+        /// `q_loss` or `policy_loss`.
+        which: &'static str,
+        /// The value.
+        value: f64,
+        /// 0-based index of the update.
+        update: u64,
+    },
+    /// A gradient or a weight became NaN or infinite; training stops.
+    #[error("{what} of {net} layer {layer} {tensor}[{index}] is not finite ({value}) at update {update}")]
+    NonFiniteParam {
+        /// `gradient` (found before the optimiser step: nothing changed) or `weight` (after it).
+        what: &'static str,
+        /// `actor` or `critic`.
+        net: &'static str,
+        /// 0-based layer.
+        layer: usize,
+        /// `weight` or `bias`.
+        tensor: &'static str,
+        /// Index within the tensor (column-major out × in for weights).
+        index: usize,
+        /// The value.
+        value: f32,
+        /// 0-based index of the update.
+        update: u64,
+    },
+    /// Reading or writing a model file failed.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// A model file is malformed or does not fit this agent.
+    #[error("{}: {detail}", path.display())]
+    Model {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        detail: String,
+    },
+}
+
+impl From<DdpgError> for AgentError {
+    fn from(e: DdpgError) -> Self {
+        match e {
+            DdpgError::Length { what, got, expected } => AgentError::Length { what, got, expected },
+            DdpgError::NonFinite { what, index, value } => AgentError::NonFinite { what, index, value },
+            other => AgentError::Backend(Box::new(other)),
+        }
+    }
+}
+
+pub(crate) fn format_err(what: &'static str, detail: impl Into<String>) -> PersistError {
+    PersistError::Format { what, detail: detail.into() }
+}
