@@ -1,1 +1,25 @@
-//! `torcs-link`: under construction.
+#![doc = include_str!("../README.md")]
+
+mod action;
+mod client;
+mod config;
+mod env;
+pub mod episode;
+mod error;
+pub mod number;
+mod process;
+mod sensors;
+pub mod sim;
+
+pub use action::{Action, DEFAULT_ANGLES, format_action, format_init, parse_action, parse_init, push_action};
+pub use client::{Identify, IdentifyStep, ScrClient};
+pub use config::{LaunchConfig, Reset, TorcsConfig, ValidTorcsConfig};
+pub use env::TorcsEnv;
+pub use episode::{EpisodeEnd, EpisodeTracker, Outcome};
+pub use error::{ParamsError, ParseError, TorcsError};
+pub use process::ServerProcess;
+pub use sensors::{
+    FOCUS_SENSORS, IDENTIFIED, OPPONENT_SENSORS, RESTART, SHUTDOWN, Sensors, ServerMessage, TRACK_SENSORS,
+    WHEELS, classify_special, parse_sensors, parse_server_message, payload, push_sensors,
+};
+pub use sim::{SimConfig, SimHandle, SimMode, TrackShape};

@@ -1,0 +1,270 @@
+//! The `[env.torcs]` configuration: connection, launch command, reset strategy, episode limits.
+
+use std::collections::BTreeMap;
+use std::num::NonZeroU32;
+use std::path::PathBuf;
+
+use serde::{Deserialize, Serialize};
+
+use crate::action::DEFAULT_ANGLES;
+use crate::error::ParamsError;
+use crate::sensors::TRACK_SENSORS;
+use crate::sim::SimConfig;
+
+/// How an episode is reset.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Reset {
+    /// Send `meta 1`, expect `***restart***`, re-identify (vtorcs, the loopback simulator).
+    Meta,
+    /// Kill the launched server process by its handle and launch it again (TORCS 1.3.7 console
+    /// mode, where `meta 1` kills the server). Needs `launch`.
+    Relaunch,
+}
+
+/// The command that starts a server (e.g. `torcs -r /abs/race.xml`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LaunchConfig {
+    /// Program to run (a path, or a name looked up in `PATH`).
+    pub program: PathBuf,
+    /// Its arguments.
+    #[serde(default)]
+    pub args: Vec<String>,
+    /// Extra environment variables.
+    #[serde(default)]
+    pub env: BTreeMap<String, String>,
+    /// Working directory (default: the current one).
+    #[serde(default)]
+    pub cwd: Option<PathBuf>,
+}
+
+/// Unchecked configuration of [`crate::TorcsEnv`] (TOML `[env.torcs]`); defaults are DESIGN §7's.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TorcsConfig {
+    /// Server host (loopback by default).
+    pub host: String,
+    /// Server UDP port (3001 = scr_server car 0; vtorcs uses 3101).
+    pub port: u16,
+    /// Client id of the identification message.
+    pub client_id: String,
+    /// The 19 track-sensor angles (degrees, −180…180).
+    pub angles: [f32; TRACK_SENSORS],
+    /// Command that starts the server; `None` = connect to a server started by someone else.
+    pub launch: Option<LaunchConfig>,
+    /// Episode reset strategy.
+    pub reset: Reset,
+    /// With `reset = "meta"`, relaunch the server every this many episodes (TORCS leaks memory).
+    pub relaunch_every: Option<NonZeroU32>,
+    /// Deadline for `***identified***` (ms).
+    pub identify_timeout_ms: u64,
+    /// Interval between `SCR(init …)` resends (ms; 1,000 in the SCR client).
+    pub identify_resend_ms: u64,
+    /// Deadline for each sensor message (ms).
+    pub step_timeout_ms: u64,
+    /// Deadline for `***restart***` after `meta 1` (ms).
+    pub restart_timeout_ms: u64,
+    /// Episode length limit (steps; truncation).
+    pub max_steps: u64,
+    /// Window of the "stuck" termination (steps).
+    pub stuck_steps: u32,
+    /// Minimum distance raced within `stuck_steps` (m).
+    pub stuck_distance_m: f32,
+    /// Run the loopback simulator in-process (test peer) instead of connecting to `host:port`.
+    pub simulator: Option<SimConfig>,
+}
+
+impl Default for TorcsConfig {
+    fn default() -> Self {
+        Self {
+            host: "127.0.0.1".into(),
+            port: 3001,
+            client_id: "SCR".into(),
+            angles: DEFAULT_ANGLES,
+            launch: None,
+            reset: Reset::Meta,
+            relaunch_every: None,
+            identify_timeout_ms: 30_000,
+            identify_resend_ms: 1_000,
+            step_timeout_ms: 5_000,
+            restart_timeout_ms: 5_000,
+            max_steps: 10_000,
+            stuck_steps: 2_000,
+            stuck_distance_m: 10.0,
+            simulator: None,
+        }
+    }
+}
+
+/// A [`TorcsConfig`] that passed [`TorcsConfig::check`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct ValidTorcsConfig(pub(crate) TorcsConfig);
+
+impl ValidTorcsConfig {
+    /// The checked values.
+    pub fn get(&self) -> &TorcsConfig {
+        &self.0
+    }
+}
+
+fn range(
+    field: &'static str,
+    allowed: &'static str,
+    ok: bool,
+    value: impl ToString,
+) -> Result<(), ParamsError> {
+    if ok { Ok(()) } else { Err(ParamsError::OutOfRange { field, allowed, value: value.to_string() }) }
+}
+
+impl TorcsConfig {
+    /// Sets `host`.
+    pub fn host(mut self, v: impl Into<String>) -> Self {
+        self.host = v.into();
+        self
+    }
+    /// Sets `port`.
+    pub fn port(mut self, v: u16) -> Self {
+        self.port = v;
+        self
+    }
+    /// Sets `launch`.
+    pub fn launch(mut self, v: Option<LaunchConfig>) -> Self {
+        self.launch = v;
+        self
+    }
+    /// Sets `reset`.
+    pub fn reset(mut self, v: Reset) -> Self {
+        self.reset = v;
+        self
+    }
+    /// Sets `relaunch_every`.
+    pub fn relaunch_every(mut self, v: Option<NonZeroU32>) -> Self {
+        self.relaunch_every = v;
+        self
+    }
+    /// Sets all deadlines at once: identification, step and restart (ms).
+    pub fn timeouts_ms(mut self, identify: u64, step: u64, restart: u64) -> Self {
+        self.identify_timeout_ms = identify;
+        self.step_timeout_ms = step;
+        self.restart_timeout_ms = restart;
+        self
+    }
+    /// Sets `identify_resend_ms`.
+    pub fn identify_resend_ms(mut self, v: u64) -> Self {
+        self.identify_resend_ms = v;
+        self
+    }
+    /// Sets `max_steps`.
+    pub fn max_steps(mut self, v: u64) -> Self {
+        self.max_steps = v;
+        self
+    }
+    /// Sets `stuck_steps` and `stuck_distance_m`.
+    pub fn stuck(mut self, steps: u32, distance_m: f32) -> Self {
+        self.stuck_steps = steps;
+        self.stuck_distance_m = distance_m;
+        self
+    }
+    /// Sets `simulator`.
+    pub fn simulator(mut self, v: Option<SimConfig>) -> Self {
+        self.simulator = v;
+        self
+    }
+
+    /// Validates every field.
+    ///
+    /// # Errors
+    /// The first invalid field, with its allowed range and value.
+    pub fn check(self) -> Result<ValidTorcsConfig, ParamsError> {
+        if self.host.trim().is_empty() {
+            return Err(ParamsError::BadText {
+                field: "host",
+                allowed: "a host name or IP address",
+                value: self.host,
+            });
+        }
+        if self.client_id.is_empty()
+            || !self.client_id.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'-')
+        {
+            return Err(ParamsError::BadText {
+                field: "client_id",
+                allowed: "non-empty ASCII letters, digits, '_' or '-'",
+                value: self.client_id,
+            });
+        }
+        range("port", "1..=65535", self.port != 0 || self.simulator.is_some(), self.port)?;
+        for a in self.angles {
+            range("angles", "finite degrees in [-180, 180]", a.is_finite() && a.abs() <= 180.0, a)?;
+        }
+        range(
+            "identify_timeout_ms",
+            "1..=3600000",
+            (1..=3_600_000).contains(&self.identify_timeout_ms),
+            self.identify_timeout_ms,
+        )?;
+        range(
+            "identify_resend_ms",
+            "1..=60000",
+            (1..=60_000).contains(&self.identify_resend_ms),
+            self.identify_resend_ms,
+        )?;
+        range(
+            "step_timeout_ms",
+            "1..=600000",
+            (1..=600_000).contains(&self.step_timeout_ms),
+            self.step_timeout_ms,
+        )?;
+        range(
+            "restart_timeout_ms",
+            "1..=600000",
+            (1..=600_000).contains(&self.restart_timeout_ms),
+            self.restart_timeout_ms,
+        )?;
+        range("max_steps", ">= 1", self.max_steps >= 1, self.max_steps)?;
+        range("stuck_steps", ">= 1", self.stuck_steps >= 1, self.stuck_steps)?;
+        range(
+            "stuck_distance_m",
+            "finite, >= 0",
+            self.stuck_distance_m.is_finite() && self.stuck_distance_m >= 0.0,
+            self.stuck_distance_m,
+        )?;
+        if let Some(l) = &self.launch {
+            if l.program.as_os_str().is_empty() {
+                return Err(ParamsError::BadText {
+                    field: "launch.program",
+                    allowed: "a program path or name",
+                    value: String::new(),
+                });
+            }
+        }
+        if self.reset == Reset::Relaunch && self.launch.is_none() {
+            return Err(ParamsError::Inconsistent {
+                field: "reset",
+                reason: "reset = \"relaunch\" needs a [launch] command",
+            });
+        }
+        if self.relaunch_every.is_some() && self.launch.is_none() {
+            return Err(ParamsError::Inconsistent {
+                field: "relaunch_every",
+                reason: "relaunch_every needs a [launch] command",
+            });
+        }
+        if self.simulator.is_some() && self.launch.is_some() {
+            return Err(ParamsError::Inconsistent {
+                field: "simulator",
+                reason: "an in-process simulator and a launch command exclude each other",
+            });
+        }
+        if let Some(sim) = &self.simulator {
+            sim.check()?;
+            if sim.client_id != self.client_id {
+                return Err(ParamsError::Inconsistent {
+                    field: "simulator.client_id",
+                    reason: "must equal client_id",
+                });
+            }
+        }
+        Ok(ValidTorcsConfig(self))
+    }
+}
