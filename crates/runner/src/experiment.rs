@@ -1,0 +1,304 @@
+//! An experiment: every (arm × seed) run on a pool of threads, skipping finished runs, then the report.
+
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use serde::{Deserialize, Serialize};
+
+use crate::checkpoint::CHECKPOINT;
+use crate::metrics::{self, EpisodeRow, Model};
+use crate::progress::Progress;
+use crate::train::{Best, Outcome, Run, RunPlan, greedy_episode, load_model};
+use crate::{Experiment, Factory, RunnerError};
+
+/// Options of [`run_experiment`].
+#[derive(Debug)]
+pub struct RunOptions<'a> {
+    /// Worker threads (each run is single-threaded).
+    pub jobs: usize,
+    /// Continue runs that have a checkpoint (without it, such runs are an error).
+    pub resume: bool,
+    /// Set (e.g. by Ctrl-C) to stop every run at its next step boundary with a checkpoint.
+    pub stop: &'a AtomicBool,
+    /// Stop each run once it reaches this many steps (testing interruptions).
+    pub stop_at: Option<u64>,
+    /// Show progress bars (they hide themselves when stderr is not a terminal).
+    pub progress: bool,
+}
+
+/// What happened to one run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RunStatus {
+    /// Trained (or resumed) to the end, generalization done.
+    Finished,
+    /// Already finished before: skipped.
+    Skipped,
+    /// Stopped with a checkpoint.
+    Interrupted,
+}
+
+/// The marker of a finished run (`result.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunResult {
+    /// The plan it ran.
+    pub plan: RunPlan,
+    /// The best record.
+    pub best: Option<Best>,
+    /// avg_episode_reward of the last record.
+    pub final_reward: f64,
+    /// Training wall seconds.
+    pub wall_seconds: f64,
+}
+
+/// The outcome of [`run_experiment`].
+#[derive(Debug)]
+pub struct ExperimentOutcome {
+    /// `<output>/<name>`.
+    pub dir: PathBuf,
+    /// Every run and what happened to it.
+    pub runs: Vec<(RunPlan, RunStatus)>,
+}
+
+impl ExperimentOutcome {
+    /// Some run was interrupted.
+    pub fn interrupted(&self) -> bool {
+        self.runs.iter().any(|(_, s)| *s == RunStatus::Interrupted)
+    }
+}
+
+/// The plans of every run, arm-major (arm 0 seeds…, arm 1 seeds…).
+pub fn plans(exp: &Experiment) -> Vec<RunPlan> {
+    let dir = exp.dir();
+    let mut out = Vec::new();
+    for (arm, a) in exp.arms.iter().enumerate() {
+        for &seed in &exp.seeds {
+            out.push(RunPlan {
+                arm,
+                arm_name: a.name.clone(),
+                seed,
+                steps: exp.train.steps,
+                every: exp.eval.every,
+                eval_episodes: exp.eval.episodes,
+                eval_seed: exp.eval.seed,
+                generalization_episodes: exp.eval.generalization_episodes,
+                dir: dir.join(&a.name).join(format!("seed-{seed}")),
+            });
+        }
+    }
+    out
+}
+
+/// The description of a run written beside its results (`run.json`): the plan and the arm's and
+/// experiment's configuration, so `eval` and `render` can rebuild it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunInfo {
+    /// The plan.
+    pub plan: RunPlan,
+    /// The experiment (after overrides).
+    pub experiment: Experiment,
+}
+
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, RunnerError> {
+    let text = std::fs::read_to_string(path).map_err(|e| RunnerError::io(path, e))?;
+    serde_json::from_str(&text)
+        .map_err(|e| RunnerError::Results { path: path.to_path_buf(), message: e.to_string() })
+}
+
+fn write_json<T: Serialize>(path: &Path, v: &T) -> Result<(), RunnerError> {
+    let mut s = serde_json::to_string_pretty(v)
+        .map_err(|e| RunnerError::Results { path: path.to_path_buf(), message: e.to_string() })?;
+    s.push('\n');
+    rl_core::io::write_atomic(path, s.as_bytes()).map_err(|e| RunnerError::io(path, e))
+}
+
+/// Reads a run's `run.json`.
+///
+/// # Errors
+/// A missing or malformed file.
+pub fn read_run_info(dir: &Path) -> Result<RunInfo, RunnerError> {
+    read_json(&dir.join("run.json"))
+}
+
+/// Reads a finished run's `result.json` (`None` if the run is not finished).
+///
+/// # Errors
+/// A malformed file.
+pub fn read_result(dir: &Path) -> Result<Option<RunResult>, RunnerError> {
+    let p = dir.join("result.json");
+    if p.exists() { read_json(&p).map(Some) } else { Ok(None) }
+}
+
+/// Executes one run to its end (or to a stop): resume or skip as the directory says.
+///
+/// # Errors
+/// A component failure, I/O, or a directory of another configuration.
+pub fn execute_run(
+    exp: &Experiment,
+    plan: RunPlan,
+    factory: &dyn Factory,
+    opts: &RunOptions<'_>,
+    progress: &dyn Fn(u64),
+) -> Result<RunStatus, RunnerError> {
+    let dir = plan.dir.clone();
+    if let Some(done) = read_result(&dir)? {
+        if done.plan == plan {
+            return Ok(RunStatus::Skipped);
+        }
+        return Err(RunnerError::RunDir {
+            path: dir,
+            message: "holds a finished run of a different configuration; delete it or use another --out"
+                .into(),
+        });
+    }
+    let mut run = if dir.join(CHECKPOINT).exists() {
+        if !opts.resume {
+            return Err(RunnerError::RunDir {
+                path: dir,
+                message: "holds an unfinished run: pass --resume to continue it, or delete the directory"
+                    .into(),
+            });
+        }
+        Run::resume(plan.clone(), factory)?
+    } else {
+        std::fs::create_dir_all(&dir).map_err(|e| RunnerError::io(&dir, e))?;
+        Run::new(plan.clone(), factory)?
+    };
+    write_json(&dir.join("run.json"), &RunInfo { plan: plan.clone(), experiment: exp.clone() })?;
+    if run.train(opts.stop, opts.stop_at, progress)? == Outcome::Interrupted {
+        return Ok(RunStatus::Interrupted);
+    }
+    run.save_model(&dir.join("final"))?;
+    let rows = generalize(&mut run, factory)?;
+    metrics::write_generalization(&dir.join("generalization.csv"), &rows)?;
+    let last = run.rows().last().cloned();
+    write_json(
+        &dir.join("result.json"),
+        &RunResult {
+            plan,
+            best: run.best(),
+            final_reward: last.as_ref().map_or(f64::NAN, |r| r.avg_episode_reward),
+            wall_seconds: last.map_or(0.0, |r| r.wall_seconds),
+        },
+    )?;
+    let ck = dir.join(CHECKPOINT);
+    std::fs::remove_file(&ck).map_err(|e| RunnerError::io(&ck, e))?;
+    Ok(RunStatus::Finished)
+}
+
+/// The generalization test: the final and the best model on every layout of the family.
+///
+/// # Errors
+/// Component failures.
+pub fn generalize(run: &mut Run, factory: &dyn Factory) -> Result<Vec<EpisodeRow>, RunnerError> {
+    let plan = run.plan().clone();
+    let spec = run.env.spec().clone();
+    let mut rows = Vec::new();
+    let (mut best_agent, mut best_clusterer) =
+        load_model(factory, plan.arm, plan.seed, &plan.dir.join("best"), &spec)?;
+    for model in [Model::Final, Model::Best] {
+        for layout in factory.layouts() {
+            let mut env = factory.layout_env(&layout)?;
+            for k in 0..plan.generalization_episodes {
+                let ctx = format!("{}: generalization ({} model, {layout})", plan.label(), model.as_str());
+                let seed = plan.eval_seed + u64::from(k);
+                let o = match model {
+                    Model::Final => greedy_episode(
+                        env.as_mut(),
+                        run.agent.as_mut(),
+                        run.clusterer.as_deref_mut(),
+                        seed,
+                        &ctx,
+                    )?,
+                    Model::Best => greedy_episode(
+                        env.as_mut(),
+                        best_agent.as_mut(),
+                        best_clusterer.as_deref_mut(),
+                        seed,
+                        &ctx,
+                    )?,
+                };
+                rows.push(EpisodeRow {
+                    model,
+                    layout: layout.clone(),
+                    episode: k,
+                    reward: o.reward,
+                    steps: o.steps,
+                    collided: o.collided,
+                });
+            }
+        }
+    }
+    Ok(rows)
+}
+
+/// Runs every (arm × seed) of `exp` on `opts.jobs` threads. The report is written separately
+/// ([`crate::report::write_report`]) once no run is interrupted.
+///
+/// # Errors
+/// The first run error (after every other run has finished or stopped).
+pub fn run_experiment(
+    exp: &Experiment,
+    factory: &dyn Factory,
+    opts: &RunOptions<'_>,
+) -> Result<ExperimentOutcome, RunnerError> {
+    let dir = exp.dir();
+    std::fs::create_dir_all(&dir).map_err(|e| RunnerError::io(&dir, e))?;
+    let text = toml::to_string(exp)
+        .map_err(|e| RunnerError::Results { path: dir.join("experiment.toml"), message: e.to_string() })?;
+    rl_core::io::write_atomic(&dir.join("experiment.toml"), text.as_bytes())
+        .map_err(|e| RunnerError::io(dir.join("experiment.toml"), e))?;
+    let all = plans(exp);
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<Result<RunStatus, RunnerError>>>> =
+        Mutex::new((0..all.len()).map(|_| None).collect());
+    let bars = Progress::new(opts.progress, all.len());
+    let failed = AtomicBool::new(false);
+    std::thread::scope(|s| {
+        for _ in 0..opts.jobs.max(1).min(all.len()) {
+            s.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::SeqCst);
+                    if i >= all.len() || opts.stop.load(Ordering::Relaxed) {
+                        break;
+                    }
+                    let plan = all[i].clone();
+                    let bar = bars.start(&plan.label(), plan.steps);
+                    let r = execute_run(exp, plan, factory, opts, &|step| bar.set(step));
+                    bar.finish(match &r {
+                        Ok(RunStatus::Finished) => "done",
+                        Ok(RunStatus::Skipped) => "skipped (finished before)",
+                        Ok(RunStatus::Interrupted) => "interrupted (checkpoint written)",
+                        Err(_) => "failed",
+                    });
+                    if r.is_err() {
+                        failed.store(true, Ordering::Relaxed);
+                    }
+                    if let Ok(mut g) = results.lock() {
+                        g[i] = Some(r);
+                    }
+                }
+            });
+        }
+    });
+    let results = results.into_inner().unwrap_or_default();
+    let mut runs = Vec::new();
+    let mut first_err = None;
+    for (plan, r) in all.into_iter().zip(results) {
+        match r {
+            Some(Ok(st)) => runs.push((plan, st)),
+            Some(Err(e)) => {
+                if first_err.is_none() {
+                    first_err = Some(e);
+                }
+            }
+            // Not started because of a stop request.
+            None => runs.push((plan, RunStatus::Interrupted)),
+        }
+    }
+    if let Some(e) = first_err {
+        return Err(e);
+    }
+    Ok(ExperimentOutcome { dir, runs })
+}

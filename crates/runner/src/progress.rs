@@ -1,0 +1,68 @@
+//! Progress bars (indicatif): one per running run with steps/s; hidden when stderr is not a terminal.
+
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+/// The bars of an experiment.
+#[derive(Debug)]
+pub(crate) struct Progress {
+    multi: Option<MultiProgress>,
+    total: Option<ProgressBar>,
+}
+
+/// One run's bar.
+#[derive(Debug)]
+pub(crate) struct Bar {
+    bar: Option<ProgressBar>,
+    total: Option<ProgressBar>,
+}
+
+impl Progress {
+    /// Bars if `on` (indicatif hides them itself when stderr is not a terminal).
+    pub(crate) fn new(on: bool, runs: usize) -> Self {
+        if !on {
+            return Self { multi: None, total: None };
+        }
+        let multi = MultiProgress::with_draw_target(ProgressDrawTarget::stderr());
+        let total = multi.add(ProgressBar::new(runs as u64));
+        total.set_style(
+            ProgressStyle::with_template("runs {pos}/{len} {wide_bar} elapsed {elapsed_precise}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        Self { multi: Some(multi), total: Some(total) }
+    }
+
+    /// A bar for a run of `steps` steps.
+    pub(crate) fn start(&self, label: &str, steps: u64) -> Bar {
+        let bar = self.multi.as_ref().map(|m| {
+            let b = m.add(ProgressBar::new(steps));
+            b.set_style(
+                ProgressStyle::with_template(
+                    "{prefix:>28} {bar:30} {pos:>7}/{len} {per_sec:>12} eta {eta} {msg}",
+                )
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            );
+            b.set_prefix(label.to_string());
+            b
+        });
+        Bar { bar, total: self.total.clone() }
+    }
+}
+
+impl Bar {
+    /// Steps done.
+    pub(crate) fn set(&self, step: u64) {
+        if let Some(b) = &self.bar {
+            b.set_position(step);
+        }
+    }
+
+    /// Ends the bar with a message.
+    pub(crate) fn finish(&self, msg: &'static str) {
+        if let Some(b) = &self.bar {
+            b.finish_with_message(msg);
+        }
+        if let Some(t) = &self.total {
+            t.inc(1);
+        }
+    }
+}
