@@ -1,0 +1,3 @@
+//! `artpilot`: the command-line interface of the runner (under construction).
+
+fn main() {}
