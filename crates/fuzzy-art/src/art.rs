@@ -1,0 +1,379 @@
+//! The Fuzzy ART network: storage, search, learning.
+
+use pulp::Arch;
+
+use crate::error::FuzzyArtError;
+use crate::float::{CAP_QUANTUM, Float, private::Scan};
+use crate::params::FuzzyArtValidParams;
+
+/// The outcome of presenting one input (the generic form of [`rl_core::Resonance`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FuzzyResonance<F> {
+    /// Winning category J (0-based).
+    pub category: usize,
+    /// Match M_J = |I ∧ w_J| / d before learning (1 for a new category).
+    pub match_value: F,
+    /// The category was committed by this input.
+    pub created: bool,
+    /// `false` when no category passed vigilance and the best-choice category was used instead.
+    pub resonant: bool,
+}
+
+/// Fuzzy ART (Carpenter, Grossberg & Rosen 1991) over inputs x ∈ [0,1]^d, complement-coded as
+/// I = (x, 1 − x).
+///
+/// - choice (eq. 1) T_j = |I ∧ w_j| / (α + |w_j|), categories searched in decreasing T_j, equal T_j
+///   to the lower index;
+/// - match (eq. 3) M_j = |I ∧ w_j| / d, the first category with M_j ≥ ρ resonates;
+/// - learning w_J ← β (I ∧ w_J) + (1 − β) w_J, evaluated as written (no fused multiply-add);
+/// - no resonance: a new category w = I (or, at `max_categories`, the best-choice category learns
+///   and the result says `resonant = false`).
+///
+/// Every sum runs in index order i = 0..2d−1, so an `f64` model reproduces artlib 0.1.12's
+/// compiled `FuzzyART` label for label and weight for weight.
+///
+/// Storage is dimension-major (for each i, the categories contiguous, capacity a multiple of 16
+/// with doubling growth) and the choice pass is vectorised across categories with runtime SIMD
+/// dispatch (`pulp`); each category's sum is still sequential, so results are bit-identical to a
+/// scalar implementation. A single pass tracks both the overall best-choice category and the best
+/// category among those passing vigilance, which is exactly what a search in sorted order finds.
+#[derive(Clone, Debug)]
+pub struct FuzzyArt<F: Float> {
+    pub(crate) params: FuzzyArtValidParams<F>,
+    pub(crate) input_dim: usize,
+    n: usize,
+    cap: usize,
+    /// Weight i of category j at `w[i * cap + j]`, i < 2d.
+    w: Vec<F>,
+    /// |w_j| (sum in index order), NaN for unused slots so they never win.
+    norms: Vec<F>,
+    /// Smallest numerator with fl(num / d) ≥ ρ: `num >= theta` is exactly the match test.
+    theta: F,
+    dim: F,
+    one_minus_beta: F,
+    arch: Arch,
+}
+
+impl<F: Float> FuzzyArt<F> {
+    /// A network with no categories for inputs of length `input_dim`.
+    ///
+    /// # Errors
+    /// [`FuzzyArtError::ZeroInputDim`] when `input_dim` is 0.
+    pub fn new(params: FuzzyArtValidParams<F>, input_dim: usize) -> Result<Self, FuzzyArtError> {
+        if input_dim == 0 {
+            return Err(FuzzyArtError::ZeroInputDim);
+        }
+        let dim = F::from_usize(input_dim);
+        Ok(Self {
+            theta: match_threshold(params.vigilance(), dim),
+            one_minus_beta: F::ONE - params.learning_rate(),
+            params,
+            input_dim,
+            n: 0,
+            cap: 0,
+            w: Vec::new(),
+            norms: Vec::new(),
+            dim,
+            arch: Arch::new(),
+        })
+    }
+
+    /// The checked parameters.
+    pub fn params(&self) -> &FuzzyArtValidParams<F> {
+        &self.params
+    }
+
+    /// Length d of raw inputs.
+    pub fn input_dim(&self) -> usize {
+        self.input_dim
+    }
+
+    /// Length 2d of encoded inputs and prototypes.
+    pub fn state_dim(&self) -> usize {
+        2 * self.input_dim
+    }
+
+    /// Number of committed categories.
+    pub fn n_categories(&self) -> usize {
+        self.n
+    }
+
+    /// Checks that `x` has length d and every component is finite and in [0, 1].
+    ///
+    /// # Errors
+    /// [`FuzzyArtError::InputLength`] or [`FuzzyArtError::InputOutOfRange`] naming the index and value.
+    pub fn check_input(&self, x: &[F]) -> Result<(), FuzzyArtError> {
+        if x.len() != self.input_dim {
+            return Err(FuzzyArtError::InputLength { got: x.len(), expected: self.input_dim });
+        }
+        for (index, &v) in x.iter().enumerate() {
+            if !(v >= F::ZERO && v <= F::ONE) {
+                return Err(FuzzyArtError::InputOutOfRange { index, value: v.to_f64() });
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes the complement coding I = (x, 1 − x) of `x` into `out` (length 2d).
+    ///
+    /// # Errors
+    /// An invalid input, or `out` of the wrong length.
+    pub fn encode(&self, x: &[F], out: &mut [F]) -> Result<(), FuzzyArtError> {
+        self.check_input(x)?;
+        if out.len() != self.state_dim() {
+            return Err(FuzzyArtError::OutputLength { got: out.len(), expected: self.state_dim() });
+        }
+        let (a, b) = out.split_at_mut(self.input_dim);
+        for ((o, c), &v) in a.iter_mut().zip(b.iter_mut()).zip(x) {
+            *o = v;
+            *c = F::ONE - v;
+        }
+        Ok(())
+    }
+
+    /// Copies the prototype w_j (length 2d) into `out`.
+    ///
+    /// # Errors
+    /// An unknown category or `out` of the wrong length.
+    pub fn write_prototype(&self, category: usize, out: &mut [F]) -> Result<(), FuzzyArtError> {
+        if category >= self.n {
+            return Err(FuzzyArtError::UnknownCategory { category, count: self.n });
+        }
+        if out.len() != self.state_dim() {
+            return Err(FuzzyArtError::OutputLength { got: out.len(), expected: self.state_dim() });
+        }
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = self.w[i * self.cap + category];
+        }
+        Ok(())
+    }
+
+    /// All prototypes, one `Vec` of length 2d per category, in category order.
+    pub fn prototypes(&self) -> Vec<Vec<F>> {
+        (0..self.n).map(|j| (0..self.state_dim()).map(|i| self.w[i * self.cap + j]).collect()).collect()
+    }
+
+    /// Presents `x` and learns from it (one step of online training).
+    ///
+    /// # Errors
+    /// An invalid input (nothing changes then).
+    pub fn learn(&mut self, x: &[F]) -> Result<FuzzyResonance<F>, FuzzyArtError> {
+        self.check_input(x)?;
+        Ok(self.learn_unchecked(x))
+    }
+
+    /// Finds the category of `x` without learning: the first category passing vigilance in choice
+    /// order, or else the best-choice category with `resonant = false`.
+    ///
+    /// # Errors
+    /// An invalid input, or [`FuzzyArtError::Empty`] with no categories.
+    pub fn classify(&self, x: &[F]) -> Result<FuzzyResonance<F>, FuzzyArtError> {
+        self.check_input(x)?;
+        if self.n == 0 {
+            return Err(FuzzyArtError::Empty);
+        }
+        let scan = self.scan(x);
+        let (category, resonant) = match scan.resonant {
+            Some(j) => (j, true),
+            None => (scan.best, false),
+        };
+        Ok(FuzzyResonance { category, match_value: self.match_value(x, category), created: false, resonant })
+    }
+
+    /// Trains online on a row-major data set (`rows.len()` a multiple of d) for `epochs` passes in
+    /// row order, and returns each row's category as presented in the last epoch.
+    ///
+    /// Every row is checked before anything is learnt.
+    ///
+    /// # Errors
+    /// [`FuzzyArtError::ZeroEpochs`], [`FuzzyArtError::RowsLength`] or
+    /// [`FuzzyArtError::RowOutOfRange`] naming the row, index and value.
+    pub fn fit(&mut self, rows: &[F], epochs: usize) -> Result<Vec<usize>, FuzzyArtError> {
+        if epochs == 0 {
+            return Err(FuzzyArtError::ZeroEpochs);
+        }
+        self.check_rows(rows)?;
+        let mut labels = vec![0; rows.len() / self.input_dim];
+        for _ in 0..epochs {
+            for (label, x) in labels.iter_mut().zip(rows.chunks_exact(self.input_dim)) {
+                *label = self.learn_unchecked(x).category;
+            }
+        }
+        Ok(labels)
+    }
+
+    /// The category of every row of a row-major data set, by [`FuzzyArt::classify`] (no learning).
+    ///
+    /// # Errors
+    /// As [`FuzzyArt::fit`], or [`FuzzyArtError::Empty`] with no categories.
+    pub fn labels(&self, rows: &[F]) -> Result<Vec<usize>, FuzzyArtError> {
+        self.check_rows(rows)?;
+        if self.n == 0 {
+            return Err(FuzzyArtError::Empty);
+        }
+        Ok(rows
+            .chunks_exact(self.input_dim)
+            .map(|x| {
+                let scan = self.scan(x);
+                scan.resonant.unwrap_or(scan.best)
+            })
+            .collect())
+    }
+
+    fn check_rows(&self, rows: &[F]) -> Result<(), FuzzyArtError> {
+        if rows.len() % self.input_dim != 0 {
+            return Err(FuzzyArtError::RowsLength { len: rows.len(), input_dim: self.input_dim });
+        }
+        for (row, x) in rows.chunks_exact(self.input_dim).enumerate() {
+            if let Err(FuzzyArtError::InputOutOfRange { index, value }) = self.check_input(x) {
+                return Err(FuzzyArtError::RowOutOfRange { row, index, value });
+            }
+        }
+        Ok(())
+    }
+
+    /// `learn` on a checked input.
+    pub(crate) fn learn_unchecked(&mut self, x: &[F]) -> FuzzyResonance<F> {
+        if self.n == 0 {
+            return self.commit(x);
+        }
+        let scan = self.scan(x);
+        if let Some(j) = scan.resonant {
+            let match_value = self.match_value(x, j);
+            self.update(x, j);
+            return FuzzyResonance { category: j, match_value, created: false, resonant: true };
+        }
+        match self.params.max_categories() {
+            Some(max) if self.n >= max.get() => {
+                let j = scan.best;
+                let match_value = self.match_value(x, j);
+                self.update(x, j);
+                FuzzyResonance { category: j, match_value, created: false, resonant: false }
+            }
+            _ => self.commit(x),
+        }
+    }
+
+    fn scan(&self, x: &[F]) -> Scan {
+        F::scan(self.arch, x, &self.w, self.cap, &self.norms, self.n, self.params.choice(), self.theta)
+    }
+
+    /// Complement-coded component i of `x`.
+    #[inline]
+    fn input(&self, x: &[F], i: usize) -> F {
+        if i < self.input_dim { x[i] } else { F::ONE - x[i - self.input_dim] }
+    }
+
+    /// M_j = |I ∧ w_j| / d, the sum in index order.
+    fn match_value(&self, x: &[F], j: usize) -> F {
+        let mut s = F::ZERO;
+        for i in 0..self.state_dim() {
+            s += fuzzy_min(self.input(x, i), self.w[i * self.cap + j]);
+        }
+        s / self.dim
+    }
+
+    /// w_j ← β (I ∧ w_j) + (1 − β) w_j, then |w_j| recomputed in index order.
+    fn update(&mut self, x: &[F], j: usize) {
+        let beta = self.params.learning_rate();
+        let mut norm = F::ZERO;
+        for i in 0..self.state_dim() {
+            let ii = self.input(x, i);
+            let slot = &mut self.w[i * self.cap + j];
+            let old = *slot;
+            let new = beta * fuzzy_min(ii, old) + self.one_minus_beta * old;
+            *slot = new;
+            norm += new;
+        }
+        self.norms[j] = norm;
+    }
+
+    /// Commits a new category w = I.
+    fn commit(&mut self, x: &[F]) -> FuzzyResonance<F> {
+        if self.n == self.cap {
+            self.grow();
+        }
+        let j = self.n;
+        let mut norm = F::ZERO;
+        for i in 0..self.state_dim() {
+            let v = self.input(x, i);
+            self.w[i * self.cap + j] = v;
+            norm += v;
+        }
+        self.norms[j] = norm;
+        self.n += 1;
+        FuzzyResonance { category: j, match_value: F::ONE, created: true, resonant: true }
+    }
+
+    /// Doubles the capacity (at least [`CAP_QUANTUM`]), keeping the dimension-major layout.
+    fn grow(&mut self) {
+        let new_cap = (self.cap * 2).max(CAP_QUANTUM);
+        let two_d = self.state_dim();
+        let mut w = vec![F::ZERO; two_d * new_cap];
+        for i in 0..two_d {
+            w[i * new_cap..i * new_cap + self.n]
+                .copy_from_slice(&self.w[i * self.cap..i * self.cap + self.n]);
+        }
+        self.w = w;
+        self.norms.resize(new_cap, F::parse_decimal("NaN"));
+        self.cap = new_cap;
+    }
+
+    /// Rebuilds a network from category-major prototypes (each checked to be 2d values in [0, 1]).
+    pub(crate) fn from_prototypes(
+        params: FuzzyArtValidParams<F>,
+        input_dim: usize,
+        prototypes: impl ExactSizeIterator<Item = Vec<F>>,
+    ) -> Result<Self, FuzzyArtError> {
+        let mut art = Self::new(params, input_dim)?;
+        let two_d = art.state_dim();
+        let n = prototypes.len();
+        let mut cap = CAP_QUANTUM;
+        while cap < n {
+            cap *= 2;
+        }
+        art.cap = cap;
+        art.w = vec![F::ZERO; two_d * cap];
+        art.norms = vec![F::parse_decimal("NaN"); cap];
+        for (j, p) in prototypes.enumerate() {
+            if p.len() != two_d {
+                return Err(FuzzyArtError::Model {
+                    detail: format!("category {j} has {} weights, expected 2 * input_dim = {two_d}", p.len()),
+                });
+            }
+            let mut norm = F::ZERO;
+            for (i, &v) in p.iter().enumerate() {
+                if !(v >= F::ZERO && v <= F::ONE) {
+                    return Err(FuzzyArtError::Model {
+                        detail: format!("category {j} weight {i} = {v} is not a finite value in [0, 1]"),
+                    });
+                }
+                art.w[i * cap + j] = v;
+                norm += v;
+            }
+            art.norms[j] = norm;
+        }
+        art.n = n;
+        Ok(art)
+    }
+}
+
+/// `std::min(a, b)` of C++: `b` if `b < a`, else `a` (the same value whenever they compare equal).
+#[inline]
+fn fuzzy_min<F: Float>(a: F, b: F) -> F {
+    if b < a { b } else { a }
+}
+
+/// The smallest `num >= 0` with fl(num / d) ≥ ρ (fl(num / d) is monotonic in num, so the match test
+/// `num / d >= rho` is exactly `num >= theta`).
+pub(crate) fn match_threshold<F: Float>(rho: F, dim: F) -> F {
+    let passes = |num: F| num / dim >= rho;
+    let mut t = rho * dim;
+    while !passes(t) {
+        t = t.next_above();
+    }
+    while t > F::ZERO && passes(t.next_below()) {
+        t = t.next_below();
+    }
+    t
+}

@@ -1,0 +1,353 @@
+//! The sealed float trait ([`Float`], implemented for `f32` and `f64`) and the SIMD choice kernel.
+
+use std::fmt::{Debug, Display};
+use std::marker::PhantomData;
+use std::ops::{Add, AddAssign, Div, Mul, Sub};
+
+use pulp::{Arch, Simd, WithSimd};
+
+/// The model's float type: `f32` (the RL path, [`rl_core::Real`]) or `f64` (reference comparisons).
+///
+/// Sealed: it cannot be implemented outside this crate.
+pub trait Float:
+    private::Sealed
+    + Copy
+    + PartialOrd
+    + Debug
+    + Display
+    + Default
+    + Send
+    + Sync
+    + 'static
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + AddAssign
+    + serde::Serialize
+{
+}
+
+impl Float for f32 {}
+impl Float for f64 {}
+
+#[allow(unreachable_pub)]
+pub(crate) mod private {
+    use pulp::Arch;
+
+    /// Result of one choice pass over the categories.
+    #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+    pub struct Scan {
+        /// Category with the largest choice T_j (ties: lowest index).
+        pub best: usize,
+        /// Category with the largest T_j among those passing vigilance (ties: lowest index).
+        pub resonant: Option<usize>,
+    }
+
+    /// The crate-internal part of [`super::Float`].
+    pub trait Sealed: Sized {
+        /// 0.
+        const ZERO: Self;
+        /// 1.
+        const ONE: Self;
+        /// Converts a count exactly (counts here are far below 2^24).
+        fn from_usize(n: usize) -> Self;
+        /// Widens exactly.
+        fn to_f64(self) -> f64;
+        /// Parses decimal text straight into this type (correctly rounded); used for constants.
+        fn parse_decimal(s: &str) -> Self;
+        /// Converts an `f64` that a text format parsed from a decimal literal, recovering the literal:
+        /// f64's shortest round-trip digits are re-parsed into `Self`, so `0.9` gives the `f32`
+        /// nearest 0.9 (not the `f64` nearest 0.9 rounded again). Exact for literals of at most 15
+        /// significant digits.
+        fn from_parsed_f64(v: f64) -> Self;
+        /// Converts an `f32` that a binary format stored (exact).
+        fn from_f32(v: f32) -> Self;
+        /// Next representable value above a finite `self >= 0`.
+        fn next_above(self) -> Self;
+        /// Next representable value below a finite `self > 0`.
+        fn next_below(self) -> Self;
+        /// Deserialises through the right `deserialize_f32`/`deserialize_f64` entry point.
+        fn deserialize_exact<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error>;
+        /// One pass over `n` categories: numerators |I ∧ w_j| (sums in index order), choice
+        /// T_j = num / (alpha + norm_j), vigilance `num >= theta`; see [`crate::FuzzyArt`].
+        #[allow(clippy::too_many_arguments)]
+        fn scan(
+            arch: Arch,
+            x: &[Self],
+            w: &[Self],
+            cap: usize,
+            norms: &[Self],
+            n: usize,
+            alpha: Self,
+            theta: Self,
+        ) -> Scan;
+    }
+}
+
+use private::Scan;
+
+/// Indices 0..16 for the lanes of an index vector.
+const IOTA32: [u32; 16] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15];
+const IOTA64: [u64; 16] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15];
+
+/// Category capacity is always a multiple of this (covers every SIMD width, 512-bit f32 included).
+pub(crate) const CAP_QUANTUM: usize = 16;
+
+/// Arguments of the SIMD choice pass.
+struct ScanOp<'a, T> {
+    x: &'a [T],
+    w: &'a [T],
+    cap: usize,
+    norms: &'a [T],
+    n: usize,
+    alpha: T,
+    theta: T,
+}
+
+/// Reduces per-lane trackers: the largest T, ties to the lowest index; `-1` marks "none".
+fn reduce_lanes<T: PartialOrd + Copy>(t: &[T], idx: &[u64], none: T) -> Option<usize> {
+    let mut best: Option<(T, u64)> = None;
+    for (&tv, &iv) in t.iter().zip(idx) {
+        if tv.partial_cmp(&none) != Some(std::cmp::Ordering::Greater) {
+            continue;
+        }
+        best = match best {
+            Some((bt, bi)) if bt > tv || (bt == tv && bi < iv) => Some((bt, bi)),
+            _ => Some((tv, iv)),
+        };
+    }
+    best.map(|(_, i)| i as usize)
+}
+
+macro_rules! impl_float {
+    (
+        $t:ty, $u:ty, $bits:ty, $iota:ident,
+        $splat:ident, $min:ident, $add:ident, $div:ident, $ge:ident, $gt:ident, $select:ident,
+        $splat_u:ident, $add_u:ident, $select_u:ident, $as_simd:ident, $as_mut_simd:ident,
+        $as_simd_u:ident, $as_mut_simd_u:ident, $deser:ident, $vec:ident, $uvec:ident
+    ) => {
+        impl WithSimd for ScanOp<'_, $t> {
+            type Output = Scan;
+
+            #[inline(always)]
+            fn with_simd<S: Simd>(self, simd: S) -> Scan {
+                let lanes = core::mem::size_of::<S::$vec>() / core::mem::size_of::<$t>();
+                debug_assert!(CAP_QUANTUM % lanes == 0 && self.cap % CAP_QUANTUM == 0);
+                let x = self.x;
+                let d = x.len();
+                let two_d = 2 * d;
+                let w = &self.w[..two_d * self.cap];
+                let n_chunks = self.n.div_ceil(lanes);
+                let zero = simd.$splat(0.0);
+                let none = simd.$splat(-1.0);
+                let alpha = simd.$splat(self.alpha);
+                let theta = simd.$splat(self.theta);
+                let step = simd.$splat_u(lanes as $u);
+                let mut idx = S::$as_simd_u(&$iota[..lanes]).0[0];
+                let mut best_t = none;
+                let mut best_i = simd.$splat_u(0);
+                let mut res_t = none;
+                let mut res_i = simd.$splat_u(0);
+
+                macro_rules! block {
+                    ($k:expr, $nb:literal) => {{
+                        let k = $k;
+                        let mut acc = [zero; $nb];
+                        for i in 0..two_d {
+                            let xi = if i < d { x[i] } else { 1.0 - x[i - d] };
+                            let xv = simd.$splat(xi);
+                            let base = i * self.cap + k * lanes;
+                            let row = S::$as_simd(&w[base..base + $nb * lanes]).0;
+                            for b in 0..$nb {
+                                acc[b] = simd.$add(acc[b], simd.$min(xv, row[b]));
+                            }
+                        }
+                        let norms = S::$as_simd(&self.norms[k * lanes..(k + $nb) * lanes]).0;
+                        for b in 0..$nb {
+                            let t = simd.$div(acc[b], simd.$add(alpha, norms[b]));
+                            let m = simd.$gt(t, best_t);
+                            best_t = simd.$select(m, t, best_t);
+                            best_i = simd.$select_u(m, idx, best_i);
+                            let tr = simd.$select(simd.$ge(acc[b], theta), t, none);
+                            let m = simd.$gt(tr, res_t);
+                            res_t = simd.$select(m, tr, res_t);
+                            res_i = simd.$select_u(m, idx, res_i);
+                            idx = simd.$add_u(idx, step);
+                        }
+                    }};
+                }
+
+                let mut k = 0;
+                while k + 4 <= n_chunks {
+                    block!(k, 4);
+                    k += 4;
+                }
+                while k < n_chunks {
+                    block!(k, 1);
+                    k += 1;
+                }
+
+                let mut bt = [0.0 as $t; 16];
+                let mut bi = [0 as $u; 16];
+                let mut rt = [0.0 as $t; 16];
+                let mut ri = [0 as $u; 16];
+                S::$as_mut_simd(&mut bt[..lanes]).0[0] = best_t;
+                S::$as_mut_simd_u(&mut bi[..lanes]).0[0] = best_i;
+                S::$as_mut_simd(&mut rt[..lanes]).0[0] = res_t;
+                S::$as_mut_simd_u(&mut ri[..lanes]).0[0] = res_i;
+                let bi64 = bi.map(|v| v as u64);
+                let ri64 = ri.map(|v| v as u64);
+                Scan {
+                    best: reduce_lanes(&bt[..lanes], &bi64[..lanes], -1.0).unwrap_or(0),
+                    resonant: reduce_lanes(&rt[..lanes], &ri64[..lanes], -1.0),
+                }
+            }
+        }
+
+        impl private::Sealed for $t {
+            const ZERO: Self = 0.0;
+            const ONE: Self = 1.0;
+
+            fn from_usize(n: usize) -> Self {
+                n as $t
+            }
+
+            fn to_f64(self) -> f64 {
+                f64::from(self)
+            }
+
+            fn parse_decimal(s: &str) -> Self {
+                s.parse().unwrap_or(<$t>::NAN)
+            }
+
+            fn from_parsed_f64(v: f64) -> Self {
+                if v.is_finite() { format!("{v:e}").parse().unwrap_or(v as $t) } else { v as $t }
+            }
+
+            fn from_f32(v: f32) -> Self {
+                <$t>::from(v)
+            }
+
+            fn next_above(self) -> Self {
+                <$t>::from_bits(self.to_bits() + 1)
+            }
+
+            fn next_below(self) -> Self {
+                <$t>::from_bits(self.to_bits() - 1)
+            }
+
+            fn deserialize_exact<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                d.$deser(ExactVisitor::<$t>(PhantomData))
+            }
+
+            fn scan(
+                arch: Arch,
+                x: &[Self],
+                w: &[Self],
+                cap: usize,
+                norms: &[Self],
+                n: usize,
+                alpha: Self,
+                theta: Self,
+            ) -> Scan {
+                arch.dispatch(ScanOp { x, w, cap, norms, n, alpha, theta })
+            }
+        }
+    };
+}
+
+impl_float!(
+    f32,
+    u32,
+    u32,
+    IOTA32,
+    splat_f32s,
+    min_f32s,
+    add_f32s,
+    div_f32s,
+    greater_than_or_equal_f32s,
+    greater_than_f32s,
+    select_f32s,
+    splat_u32s,
+    add_u32s,
+    select_u32s,
+    as_simd_f32s,
+    as_mut_simd_f32s,
+    as_simd_u32s,
+    as_mut_simd_u32s,
+    deserialize_f32,
+    f32s,
+    u32s
+);
+impl_float!(
+    f64,
+    u64,
+    u64,
+    IOTA64,
+    splat_f64s,
+    min_f64s,
+    add_f64s,
+    div_f64s,
+    greater_than_or_equal_f64s,
+    greater_than_f64s,
+    select_f64s,
+    splat_u64s,
+    add_u64s,
+    select_u64s,
+    as_simd_f64s,
+    as_mut_simd_f64s,
+    as_simd_u64s,
+    as_mut_simd_u64s,
+    deserialize_f64,
+    f64s,
+    u64s
+);
+
+/// Visitor behind [`private::Sealed::deserialize_exact`].
+struct ExactVisitor<F>(PhantomData<F>);
+
+impl<F: Float> serde::de::Visitor<'_> for ExactVisitor<F> {
+    type Value = F;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("a number")
+    }
+
+    fn visit_f32<E: serde::de::Error>(self, v: f32) -> Result<F, E> {
+        Ok(F::from_f32(v))
+    }
+
+    fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<F, E> {
+        Ok(F::from_parsed_f64(v))
+    }
+
+    fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<F, E> {
+        Ok(F::parse_decimal(&v.to_string()))
+    }
+
+    fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<F, E> {
+        Ok(F::parse_decimal(&v.to_string()))
+    }
+}
+
+/// serde `deserialize_with` helper for a float field of the model's type.
+pub(crate) fn deserialize_float<'de, F: Float, D: serde::Deserializer<'de>>(d: D) -> Result<F, D::Error> {
+    F::deserialize_exact(d)
+}
+
+/// A float that (de)serialises through [`deserialize_float`] (used inside vectors).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Exact<F>(pub(crate) F);
+
+impl<F: Float> serde::Serialize for Exact<F> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.0.serialize(s)
+    }
+}
+
+impl<'de, F: Float> serde::Deserialize<'de> for Exact<F> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        F::deserialize_exact(d).map(Exact)
+    }
+}
