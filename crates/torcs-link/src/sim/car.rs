@@ -38,6 +38,7 @@ pub struct Car {
     segment: usize,
     lap_time: f64,
     last_lap: f64,
+    laps: u32,
 }
 
 fn wrap(a: f64) -> f64 {
@@ -70,6 +71,7 @@ impl Car {
             segment: pr.segment,
             lap_time: 0.0,
             last_lap: 0.0,
+            laps: 0,
         }
     }
 
@@ -128,11 +130,12 @@ impl Car {
             ds += len;
         }
         self.lap_time += DT;
-        if self.s + ds >= len {
+        self.dist_raced += ds;
+        if self.dist_raced >= (self.laps + 1) as f64 * len {
+            self.laps += 1;
             self.last_lap = self.lap_time;
             self.lap_time = 0.0;
         }
-        self.dist_raced += ds;
         self.s = pr.s;
         self.segment = pr.segment;
         let wheel = self.v / WHEEL_RADIUS;
