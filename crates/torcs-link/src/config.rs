@@ -268,3 +268,106 @@ impl TorcsConfig {
         Ok(ValidTorcsConfig(self))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::{SimMode, TrackShape};
+
+    #[test]
+    fn defaults_are_design_values_and_valid() {
+        let c = TorcsConfig::default();
+        assert_eq!(
+            (c.host.as_str(), c.port, c.stuck_steps, c.stuck_distance_m),
+            ("127.0.0.1", 3001, 2000, 10.0)
+        );
+        assert_eq!(c.angles[0], -90.0);
+        assert_eq!(c.angles[18], 90.0);
+        assert!(c.check().is_ok());
+    }
+
+    #[test]
+    fn out_of_range_names_field_range_and_value() {
+        let e = TorcsConfig::default().max_steps(0).check().unwrap_err();
+        assert_eq!(e, ParamsError::OutOfRange { field: "max_steps", allowed: ">= 1", value: "0".into() });
+        let e = TorcsConfig::default().stuck(10, f32::NAN).check().unwrap_err();
+        assert!(matches!(e, ParamsError::OutOfRange { field: "stuck_distance_m", .. }));
+        let mut c = TorcsConfig::default();
+        c.angles[3] = 270.0;
+        assert!(matches!(c.check(), Err(ParamsError::OutOfRange { field: "angles", .. })));
+        let e = TorcsConfig::default().port(0).check().unwrap_err();
+        assert!(matches!(e, ParamsError::OutOfRange { field: "port", .. }));
+        let e = TorcsConfig::default().timeouts_ms(0, 1, 1).check().unwrap_err();
+        assert!(matches!(e, ParamsError::OutOfRange { field: "identify_timeout_ms", .. }));
+    }
+
+    #[test]
+    fn bad_text_names_the_field() {
+        let e = TorcsConfig::default().host(" ").check().unwrap_err();
+        assert!(matches!(e, ParamsError::BadText { field: "host", .. }));
+        let c = TorcsConfig { client_id: "S C(R".into(), ..TorcsConfig::default() };
+        assert!(matches!(c.check(), Err(ParamsError::BadText { field: "client_id", .. })));
+    }
+
+    #[test]
+    fn inconsistent_combinations_are_refused() {
+        let e = TorcsConfig::default().reset(Reset::Relaunch).check().unwrap_err();
+        assert!(matches!(e, ParamsError::Inconsistent { field: "reset", .. }));
+        let e = TorcsConfig::default().relaunch_every(NonZeroU32::new(3)).check().unwrap_err();
+        assert!(matches!(e, ParamsError::Inconsistent { field: "relaunch_every", .. }));
+        let launch = LaunchConfig { program: "torcs".into(), args: vec![], env: BTreeMap::new(), cwd: None };
+        let e = TorcsConfig::default()
+            .launch(Some(launch))
+            .simulator(Some(SimConfig::default()))
+            .check()
+            .unwrap_err();
+        assert!(matches!(e, ParamsError::Inconsistent { field: "simulator", .. }));
+    }
+
+    #[test]
+    fn simulator_fields_are_checked() {
+        let sim = SimConfig { reply_window_ms: 0, ..SimConfig::default() };
+        let e = TorcsConfig::default().simulator(Some(sim)).check().unwrap_err();
+        assert!(matches!(e, ParamsError::OutOfRange { field: "simulator.reply_window_ms", .. }));
+    }
+
+    #[test]
+    fn toml_shape_of_env_torcs() {
+        let text = r#"
+            host = "127.0.0.1"
+            port = 3001
+            reset = "relaunch"
+            relaunch_every = 50
+            max_steps = 5000
+            identify_timeout_ms = 20000
+            [launch]
+            program = "/usr/local/bin/torcs"
+            args = ["-r", "/abs/race-alpine-1.xml"]
+            cwd = "/usr/local/share/games/torcs"
+            [launch.env]
+            LD_LIBRARY_PATH = "/usr/local/lib/torcs/lib"
+        "#;
+        let c: TorcsConfig = toml::from_str(text).unwrap();
+        assert_eq!(c.reset, Reset::Relaunch);
+        assert_eq!(c.launch.as_ref().unwrap().args[1], "/abs/race-alpine-1.xml");
+        assert!(c.clone().check().is_ok());
+        let sim: TorcsConfig = toml::from_str(
+            "max_steps = 100\n[simulator]\ntrack = \"ruudskogen-like\"\nmode = \"timed\"\nseed = 4\n",
+        )
+        .unwrap();
+        let s = sim.simulator.clone().unwrap();
+        assert_eq!((s.track, s.mode, s.seed), (TrackShape::RuudskogenLike, SimMode::Timed, 4));
+        assert!(sim.check().is_ok());
+        assert!(toml::from_str::<TorcsConfig>("prot = 3001").is_err(), "unknown keys are refused");
+        assert!(toml::from_str::<TorcsConfig>("[simulator]\ntrak = \"oval\"").is_err());
+        assert!(toml::from_str::<TorcsConfig>("reset = \"reboot\"").is_err());
+    }
+
+    #[test]
+    fn env_types_are_send_and_sync() {
+        fn send_sync<T: Send + Sync>() {}
+        send_sync::<crate::TorcsEnv>();
+        send_sync::<TorcsConfig>();
+        send_sync::<crate::SimHandle>();
+    }
+}

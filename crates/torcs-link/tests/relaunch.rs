@@ -50,7 +50,7 @@ fn relaunch_strategy_kills_and_restarts_the_server_every_episode() {
     for _ in 0..3 {
         run_episode(&mut env);
         pids.push(env.server_pid().unwrap());
-        assert_eq!(env.last_sensors().dist_raced > 0.0, true);
+        assert!(env.last_sensors().dist_raced > 0.0);
     }
     assert_eq!(env.launches(), 3);
     pids.dedup();

@@ -105,7 +105,7 @@ fn every_message_of_the_shared_transcripts() {
             continue;
         }
         let text = String::from_utf8(d.bytes[..d.bytes.len() - 1].to_vec()).unwrap();
-        for tok in text.split(|c| c == ' ' || c == '(' || c == ')') {
+        for tok in text.split([' ', '(', ')']) {
             if let Ok(v) = tok.parse::<f32>() {
                 assert_eq!(format_g(f64::from(v)), tok, "line {}", d.line);
                 numbers += 1;
@@ -123,7 +123,7 @@ fn fixture_messages_parse_and_reformat() {
     assert_eq!(datagrams.len(), 20);
     for d in &datagrams {
         let exact = !String::from_utf8_lossy(&d.bytes).contains("totalDistFromStart");
-        check_all("fixture", &FIXTURE.lines().nth(d.line - 1).unwrap().to_string(), exact);
+        check_all("fixture", FIXTURE.lines().nth(d.line - 1).unwrap(), exact);
     }
 }
 

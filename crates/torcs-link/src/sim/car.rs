@@ -178,3 +178,53 @@ impl Car {
         s
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::action::DEFAULT_ANGLES;
+    use crate::sim::track::TrackShape;
+
+    #[test]
+    fn start_on_the_oval_reads_like_the_real_first_message() {
+        // The transcript's car stands 2 m left of the axis of a 12 m wide straight: trackPos
+        // 0.333334, −90° sees 3.99999 m, +90° sees 8.00001 m, straight ahead 200. So does ours.
+        let t = Track::new(TrackShape::Oval);
+        let car = Car::new(&t, 2.0, 0.0);
+        let s = car.sensors(&t, &DEFAULT_ANGLES, &mut Vec::new());
+        assert!((s.track_pos - 1.0 / 3.0).abs() < 1e-6);
+        assert!((s.track[0] - 4.0).abs() < 1e-4 && (s.track[18] - 8.0).abs() < 1e-4, "{:?}", s.track);
+        assert_eq!(s.track[9], 200.0);
+        // −45° (left-forward) hits the left edge 4 m away laterally: 4 / sin 45° = 5.65685 m.
+        assert!((s.track[3] - 5.656_85).abs() < 1e-3, "{}", s.track[3]);
+        assert_eq!((s.gear, s.speed_x, s.angle), (0, 0.0, 0.0));
+        assert_eq!(s.rpm, 942.478);
+    }
+
+    #[test]
+    fn first_gear_acceleration_by_hand() {
+        // Full throttle in first from rest: a = 6 − drag·v² (tiny) − rolling 0.15 ≈ 5.85 m/s²,
+        // so after 10 steps (0.2 s) v ≈ 1.17 m/s and x ≈ Σ v_k·dt = 0.02·5.85·0.02·55 = 0.1287 m.
+        let t = Track::new(TrackShape::Oval);
+        let mut car = Car::new(&t, 0.0, 0.0);
+        let a = Action { accel: 1.0, gear: 1, ..Action::default() };
+        for _ in 0..10 {
+            car.advance(&t, &a);
+        }
+        assert!((car.v - 1.17).abs() < 1e-3, "{}", car.v);
+        assert!((car.dist_raced - 0.1287).abs() < 1e-3, "{}", car.dist_raced);
+    }
+
+    #[test]
+    fn walls_cause_damage() {
+        let t = Track::new(TrackShape::Oval);
+        let mut car = Car::new(&t, 0.0, 0.6);
+        let a = Action { accel: 1.0, gear: 1, ..Action::default() };
+        for _ in 0..400 {
+            car.advance(&t, &a);
+        }
+        let s = car.sensors(&t, &DEFAULT_ANGLES, &mut Vec::new());
+        assert!(s.damage > 0.0);
+        assert!(s.track_pos.abs() > 1.0 && s.track == [-1.0; TRACK_SENSORS]);
+    }
+}
