@@ -1,1 +1,28 @@
-//! `sim2d`: under construction.
+#![doc = include_str!("../README.md")]
+
+mod baseline;
+pub mod builtin;
+mod config;
+mod env;
+mod error;
+mod geometry;
+mod layout;
+#[cfg(feature = "render")]
+mod render;
+
+pub use baseline::{
+    Baseline, BaselinePolicy, BaselineSummary, CIRCLE_AFTER_DEFAULT, EpisodeOutcome, circle_calibration,
+    evaluate_baseline, run_episode,
+};
+pub use config::{Jitter, Physics, Sim2dConfig, ValidSim2dConfig};
+pub use env::Sim2d;
+pub use error::{LayoutError, ParamsError, Sim2dError};
+pub use geometry::{
+    CAR_LENGTH, CAR_WIDTH, FIELD_SIZE, N_RAYS, Pose, RAY_OFFSETS_DEG, Rect, START_POSE, World,
+};
+pub use layout::{FamilyRef, GeneratorSpec, Layout, LayoutRef, LayoutSpec, layout_family, layout_set};
+#[cfg(feature = "render")]
+pub use render::{Scene, render_png, render_svg};
+
+#[cfg(test)]
+mod tests;
