@@ -59,21 +59,14 @@ pub struct EvalConfig {
     pub episodes: u32,
     /// Evaluation episode k uses seed `seed + k` at every record (default 1,000,000).
     pub seed: u64,
-    /// Jittered episodes per generalization layout and model (default 5).
+    /// Jittered episodes per generalization layout and model (default 5); the layouts are the
+    /// environment's (sim2d: `generalization` in `[env.sim2d]`).
     pub generalization_episodes: u32,
-    /// The generalization family (sim2d: `generalization` or `generalization-dense`).
-    pub generalization: String,
 }
 
 impl Default for EvalConfig {
     fn default() -> Self {
-        Self {
-            every: 10_000,
-            episodes: 10,
-            seed: 1_000_000,
-            generalization_episodes: 5,
-            generalization: "generalization".into(),
-        }
+        Self { every: 10_000, episodes: 10, seed: 1_000_000, generalization_episodes: 5 }
     }
 }
 
@@ -216,9 +209,6 @@ impl Experiment {
             EnvConfig::Sim2d(c) => {
                 if let Err(m) = build::check_sim2d(c) {
                     p.push(("env.sim2d".into(), m));
-                }
-                if let Err(m) = build::check_family(c, &self.eval.generalization) {
-                    p.push(("eval.generalization".into(), m));
                 }
                 if let Some(b) = &self.report.baseline
                     && let Err(m) = build::check_baseline(b)
