@@ -22,11 +22,33 @@ impl Adam {
 
     /// One step: t ← t + 1; m ← β1 m + (1−β1) g; v ← β2 v + (1−β2) g²;
     /// p ← p − (lr / (1 − β1ᵗ)) · m / (√v / √(1 − β2ᵗ) + ε). The bias corrections are computed in
-    /// f64 and rounded once.
+    /// f64 and rounded once (1/√(1 − β2ᵗ) as a factor); moments below the smallest normal f32 are
+    /// stored as 0 (subnormals are ~100× slower on x86 and far below ε). Returns whether every new
+    /// parameter is finite.
     ///
     /// # Panics
     /// If `params` or `grads` do not have the optimiser's length.
-    pub fn step(&mut self, params: &mut [f32], grads: &[f32]) {
+    pub fn step(&mut self, params: &mut [f32], grads: &[f32]) -> bool {
+        self.step_impl(params, grads, &mut [], 1.0)
+    }
+
+    /// [`Adam::step`] followed, in the same pass, by the soft update
+    /// target ← τ·params + (1 − τ)·target (Lillicrap et al. 2015).
+    ///
+    /// # Panics
+    /// If the slices do not have the optimiser's length.
+    pub fn step_and_soft_update(
+        &mut self,
+        params: &mut [f32],
+        grads: &[f32],
+        target: &mut [f32],
+        tau: f32,
+    ) -> bool {
+        assert_eq!(target.len(), self.m.len(), "target length");
+        self.step_impl(params, grads, target, tau)
+    }
+
+    fn step_impl(&mut self, params: &mut [f32], grads: &[f32], target: &mut [f32], tau: f32) -> bool {
         assert_eq!(params.len(), self.m.len(), "params length");
         assert_eq!(grads.len(), self.m.len(), "grads length");
         self.t += 1;
@@ -34,18 +56,20 @@ impl Adam {
         let bc1 = 1.0 - f64::from(self.beta1).powf(t);
         let bc2 = 1.0 - f64::from(self.beta2).powf(t);
         let step_size = (f64::from(self.lr) / bc1) as f32;
-        let bc2_sqrt = bc2.sqrt() as f32;
+        let inv_bc2_sqrt = (1.0 / bc2.sqrt()) as f32;
         kernels::adam_step(
             params,
             grads,
             &mut self.m,
             &mut self.v,
+            target,
             self.beta1,
             self.beta2,
             step_size,
-            bc2_sqrt,
+            inv_bc2_sqrt,
             self.eps,
-        );
+            tau,
+        )
     }
 
     /// Steps taken.

@@ -293,8 +293,16 @@ impl Ddpg {
             return Err(DdpgError::NonFiniteLoss { which: "q_loss", value: q_loss, update: self.updates });
         }
         check_net("gradient", "critic", &self.critic, &self.critic_grad, self.updates)?;
-        self.critic_adam.step(self.critic.params_mut(), &self.critic_grad);
-        check_net("weight", "critic", &self.critic, self.critic.params(), self.updates)?;
+        let tau = self.params.tau;
+        // Adam step and the soft target update θ' ← τθ + (1 − τ)θ' in one pass.
+        if !self.critic_adam.step_and_soft_update(
+            self.critic.params_mut(),
+            &self.critic_grad,
+            self.critic_target.params_mut(),
+            tau,
+        ) {
+            check_net("weight", "critic", &self.critic, self.critic.params(), self.updates)?;
+        }
         // Actor step on eq. 7 through the updated critic.
         let policy_loss = actor_loss_grad(
             &self.actor,
@@ -314,12 +322,14 @@ impl Ddpg {
             });
         }
         check_net("gradient", "actor", &self.actor, &self.actor_grad, self.updates)?;
-        self.actor_adam.step(self.actor.params_mut(), &self.actor_grad);
-        check_net("weight", "actor", &self.actor, self.actor.params(), self.updates)?;
-        // Soft target updates θ' ← τθ + (1 − τ)θ'.
-        let tau = self.params.tau;
-        kernels::soft_update(self.critic_target.params_mut(), self.critic.params(), tau);
-        kernels::soft_update(self.actor_target.params_mut(), self.actor.params(), tau);
+        if !self.actor_adam.step_and_soft_update(
+            self.actor.params_mut(),
+            &self.actor_grad,
+            self.actor_target.params_mut(),
+            tau,
+        ) {
+            check_net("weight", "actor", &self.actor, self.actor.params(), self.updates)?;
+        }
         self.updates += 1;
         Ok(Some(UpdateStats { q_loss, policy_loss }))
     }

@@ -198,18 +198,77 @@ simd_fn! {
     }
 }
 
+/// Adam's moments below the smallest normal f32 are stored as 0 (see [`adam_step`]).
+#[inline(always)]
+fn flush(x: f32) -> f32 {
+    if x.abs() < f32::MIN_POSITIVE { 0.0 } else { x }
+}
+
+/// The per-element Adam update; returns the new parameter.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn adam_one(
+    p: f32,
+    g: f32,
+    m: &mut f32,
+    v: &mut f32,
+    beta1: f32,
+    beta2: f32,
+    step_size: f32,
+    inv_bc2_sqrt: f32,
+    eps: f32,
+) -> f32 {
+    *m = flush(beta1 * *m + (1.0 - beta1) * g);
+    *v = flush(beta2 * *v + (1.0 - beta2) * (g * g));
+    let denom = v.sqrt() * inv_bc2_sqrt + eps;
+    p - step_size * (*m / denom)
+}
+
 simd_fn! {
     /// One Adam step over flat arrays (PyTorch's formulation):
-    /// m ← β1 m + (1−β1) g; v ← β2 v + (1−β2) g²; p ← p − step_size · m / (√v / bc2_sqrt + ε),
-    /// with step_size = lr / (1 − β1ᵗ) and bc2_sqrt = √(1 − β2ᵗ).
-    pub(crate) fn adam_step(p: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32], beta1: f32, beta2: f32, step_size: f32, bc2_sqrt: f32, eps: f32) {
-        let (c1, c2) = (1.0 - beta1, 1.0 - beta2);
-        for (((p, &g), m), v) in p.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
-            *m = beta1 * *m + c1 * g;
-            *v = beta2 * *v + c2 * (g * g);
-            let denom = v.sqrt() / bc2_sqrt + eps;
-            *p -= step_size * (*m / denom);
+    /// m ← β1 m + (1−β1) g; v ← β2 v + (1−β2) g²; p ← p − step_size · m / (√v · inv_bc2_sqrt + ε),
+    /// with step_size = lr / (1 − β1ᵗ) and inv_bc2_sqrt = 1/√(1 − β2ᵗ). Moments that fall below the
+    /// smallest normal f32 (1.2e-38) are stored as 0: gradients that are exactly 0 (dead ReLUs) would
+    /// otherwise decay m and v into subnormals, which x86 computes ~100× slower. Then, if `target`
+    /// is not empty, the soft update target ← τ p + (1 − τ) target in the same pass. Returns whether
+    /// every new parameter is finite.
+    pub(crate) fn adam_step(p: &mut [f32], g: &[f32], m: &mut [f32], v: &mut [f32], target: &mut [f32], beta1: f32, beta2: f32, step_size: f32, inv_bc2_sqrt: f32, eps: f32, tau: f32) -> bool {
+        const C: usize = 16;
+        let n = p.len();
+        let full = n / C * C;
+        let keep = 1.0 - tau;
+        let soft = !target.is_empty();
+        let mut acc = [0.0f32; C];
+        let mut i = 0;
+        while i < full {
+            let (pc, gc) = (&mut p[i..i + C], &g[i..i + C]);
+            let (mc, vc) = (&mut m[i..i + C], &mut v[i..i + C]);
+            for k in 0..C {
+                let np = adam_one(pc[k], gc[k], &mut mc[k], &mut vc[k], beta1, beta2, step_size, inv_bc2_sqrt, eps);
+                pc[k] = np;
+                acc[k] += np * 0.0;
+            }
+            if soft {
+                let tc = &mut target[i..i + C];
+                for k in 0..C {
+                    tc[k] = tau * pc[k] + keep * tc[k];
+                }
+            }
+            i += C;
         }
+        for j in full..n {
+            let np = adam_one(p[j], g[j], &mut m[j], &mut v[j], beta1, beta2, step_size, inv_bc2_sqrt, eps);
+            p[j] = np;
+            acc[0] += np * 0.0;
+            if soft {
+                target[j] = tau * np + keep * target[j];
+            }
+        }
+        let mut s = 0.0f32;
+        for a in acc {
+            s += a;
+        }
+        s == 0.0
     }
 }
 

@@ -1,0 +1,54 @@
+//! Quick wall-clock timing of `update` and `act` (the criterion bench is the root `benches/ddpg.rs`).
+#![allow(clippy::print_stdout, missing_docs)]
+use std::time::Instant;
+
+use ddpg::{Ddpg, DdpgParams};
+use rand::RngExt;
+use rl_core::{Agent, Mode, Transition};
+
+fn setup(s: usize, a: usize, hidden: Vec<usize>) -> (Ddpg, rl_core::rng::RlRng) {
+    let mut rng = rl_core::rng::stream(1, "bench");
+    let p = DdpgParams::default().hidden(hidden).replay_capacity(10_000).warmup_steps(0).check().unwrap();
+    let mut agent = Ddpg::new(p, s, a, &mut rng).unwrap();
+    for _ in 0..2000 {
+        let st: Vec<f32> = (0..s).map(|_| rng.random::<f32>()).collect();
+        let ac: Vec<f32> = (0..a).map(|_| rng.random::<f32>() * 2.0 - 1.0).collect();
+        let nx: Vec<f32> = (0..s).map(|_| rng.random::<f32>()).collect();
+        agent
+            .observe(Transition {
+                state: &st,
+                action: &ac,
+                reward: rng.random(),
+                next_state: &nx,
+                terminated: false,
+            })
+            .unwrap();
+    }
+    (agent, rng)
+}
+
+fn main() {
+    let which = std::env::args().nth(1).unwrap_or_default();
+    for (s, a, h, n) in [(10, 1, vec![64, 64], 20000), (29, 3, vec![300, 600], 300)] {
+        if (which == "small" && s != 10) || (which == "big" && s == 10) {
+            continue;
+        }
+        let (mut agent, mut rng) = setup(s, a, h.clone());
+        for _ in 0..50 {
+            agent.update(&mut rng).unwrap();
+        }
+        let t = Instant::now();
+        for _ in 0..n {
+            agent.update(&mut rng).unwrap();
+        }
+        let dt = t.elapsed().as_secs_f64() / n as f64;
+        println!("update s{s} a{a} {h:?}: {:.1} us", dt * 1e6);
+        let st = vec![0.3f32; s];
+        let mut out = vec![0.0; a];
+        let t = Instant::now();
+        for _ in 0..20000 {
+            agent.act_into(&st, Mode::Greedy, &mut rng, &mut out).unwrap();
+        }
+        println!("act: {:.2} us", t.elapsed().as_secs_f64() / 20000.0 * 1e6);
+    }
+}

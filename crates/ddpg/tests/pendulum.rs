@@ -1,0 +1,39 @@
+//! Learning proof: DDPG on Pendulum-v1 (a shorter version of the root example `pendulum`).
+
+mod support;
+
+use rl_core::{Env, Real};
+use support::pendulum::*;
+
+#[test]
+fn dynamics_match_gym_pendulum_v1() {
+    let mut env = Pendulum::new(0);
+    env.set_state(0.5, -1.0);
+    let step = env.step(&[0.25]).unwrap();
+    // u = 0.5; cost = 0.25 + 0.1·1 + 0.001·0.25; θ̇' = −1 + (15 sin 0.5 + 3·0.5)·0.05; θ' = 0.5 + θ̇'·0.05.
+    let thdot = -1.0 + (15.0 * 0.5f64.sin() + 1.5) * 0.05;
+    let th = 0.5 + thdot * 0.05;
+    assert!((step.reward - -(0.25 + 0.1 + 0.000_25)).abs() < 1e-12);
+    assert_eq!(env.state(), (th, thdot));
+    assert_eq!(step.obs, vec![th.cos() as Real, th.sin() as Real, thdot as Real]);
+    // Speed clips at 8; angle cost uses θ normalised into [−π, π).
+    env.set_state(3.0 * std::f64::consts::PI, 7.9);
+    let step = env.step(&[1.0]).unwrap();
+    assert_eq!(env.state().1, 8.0);
+    assert!((step.reward - -(std::f64::consts::PI.powi(2) + 0.1 * 7.9 * 7.9 + 0.004)).abs() < 1e-9);
+    // 200 steps, then truncated (never terminated).
+    env.reset(Some(3)).unwrap();
+    for k in 1..=200 {
+        let s = env.step(&[0.0]).unwrap();
+        assert!(!s.terminated);
+        assert_eq!(s.truncated, k == 200);
+    }
+    assert!(env.step(&[0.0]).is_err());
+}
+
+#[test]
+fn ddpg_learns_to_swing_up_the_pendulum() {
+    let r = train(support::pendulum::example_params().check().unwrap(), 8_000, 0, 10);
+    // Random / untrained policies score about −1,200 to −1,500 here.
+    assert!(r.avg_episode_reward > -400.0, "avg_episode_reward {}", r.avg_episode_reward);
+}
