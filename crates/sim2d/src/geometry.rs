@@ -23,6 +23,8 @@ pub const N_RAYS: usize = 5;
 
 /// Thickness of the four border obstacles laid outside the field.
 const BORDER: f32 = 100.0;
+/// Candidate boxes kept on the stack by the sensor broad phase.
+const MAX_CANDIDATES: usize = 64;
 
 /// A car pose: centre `(x, y)` in px and heading `theta` in radians.
 ///
@@ -175,7 +177,44 @@ impl World {
 
     /// The five sensor readings of the car at `pose`: distance / `range` in [0, 1], 1 = nothing
     /// within `range`; rays start at the middle of the front bumper, at θ + [`RAY_OFFSETS_DEG`].
+    ///
+    /// One BVH query with the square of side 2·`range` around the bumper finds the candidate
+    /// boxes (every ray stays inside it); each ray is then cast exactly against those candidates.
+    /// The result equals five separate BVH ray casts ([`World::ray_distance`]).
     pub fn readings(&self, pose: &Pose, range: f32, out: &mut [Real; N_RAYS]) {
+        let (fx, fy) = pose.front();
+        let origin = Vector::new(fx as f32, fy as f32);
+        let query = Aabb::from_half_extents(origin, Vector::splat(range + 1e-3));
+        let mut ids = [0u32; MAX_CANDIDATES];
+        let mut n = 0;
+        for id in self.bvh.intersect_aabb(&query) {
+            if n == MAX_CANDIDATES {
+                // Very crowded: fall back to one BVH traversal per ray.
+                return self.readings_by_bvh(pose, range, out);
+            }
+            ids[n] = id;
+            n += 1;
+        }
+        let ids = &ids[..n];
+        for (o, off) in out.iter_mut().zip(RAY_OFFSETS_DEG) {
+            let (s, c) = (pose.theta + off.to_radians()).sin_cos();
+            let ray = Ray::new(origin, Vector::new(c as f32, s as f32));
+            let mut best = range;
+            let mut hit = false;
+            for &id in ids {
+                if let Some(t) = self.boxes[id as usize].cast_local_ray(&ray, best, true) {
+                    if t < best {
+                        best = t;
+                        hit = true;
+                    }
+                }
+            }
+            *o = if hit { (best / range).clamp(0.0, 1.0) } else { 1.0 };
+        }
+    }
+
+    /// [`World::readings`] by five BVH ray casts (the reference the fast path is tested against).
+    pub fn readings_by_bvh(&self, pose: &Pose, range: f32, out: &mut [Real; N_RAYS]) {
         let (fx, fy) = pose.front();
         for (o, off) in out.iter_mut().zip(RAY_OFFSETS_DEG) {
             let angle = pose.theta + off.to_radians();

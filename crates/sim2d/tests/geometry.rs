@@ -102,3 +102,30 @@ fn ray_starting_inside_an_obstacle_reads_zero() {
     let r = readings(&world, Pose { x: 300.0, y: 300.0, theta: 0.0 });
     assert_eq!(r, [0.0; 5]);
 }
+
+/// The one-query sensor path equals five BVH ray casts, bit for bit, over many poses and layouts
+/// (including a 400-obstacle one that takes the fallback path).
+#[test]
+fn fast_readings_equal_bvh_ray_casts() {
+    let mut layouts: Vec<Vec<Rect>> = vec![vec![]];
+    for (seed, count) in [(1u64, 15usize), (2, 30), (3, 400)] {
+        let mut g = sim2d::GeneratorSpec::new(seed, count);
+        g.start_clearance = 0.0;
+        layouts.push(g.generate("x").unwrap());
+    }
+    for rects in layouts {
+        let world = World::new(&rects);
+        let mut state = 12345u64;
+        let mut u = || {
+            state = rl_core::rng::splitmix64(state);
+            (state >> 11) as f64 / 9_007_199_254_740_992.0
+        };
+        for _ in 0..2000 {
+            let pose = Pose { x: -20.0 + 640.0 * u(), y: -20.0 + 640.0 * u(), theta: 7.0 * u() - 3.5 };
+            let (mut a, mut b) = ([0.0; 5], [0.0; 5]);
+            world.readings(&pose, R, &mut a);
+            world.readings_by_bvh(&pose, R, &mut b);
+            assert_eq!(a.map(f32::to_bits), b.map(f32::to_bits), "{pose:?}");
+        }
+    }
+}
