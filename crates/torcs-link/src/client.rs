@@ -84,7 +84,8 @@ pub struct ScrClient {
 
 /// `true` for the error kinds a read timeout produces.
 fn is_timeout(e: &std::io::Error) -> bool {
-    matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut)
+    // EINTR (a signal such as SIGCHLD from the launched server) is retried like a timeout.
+    matches!(e.kind(), ErrorKind::WouldBlock | ErrorKind::TimedOut | ErrorKind::Interrupted)
 }
 
 impl ScrClient {
@@ -133,7 +134,11 @@ impl ScrClient {
     }
 
     fn send(&self, bytes: &[u8], what: &str) -> Result<(), TorcsError> {
-        match self.socket.send(bytes) {
+        let mut sent = self.socket.send(bytes);
+        if matches!(&sent, Err(e) if e.kind() == ErrorKind::Interrupted) {
+            sent = self.socket.send(bytes);
+        }
+        match sent {
             Ok(_) => Ok(()),
             Err(e) if e.kind() == ErrorKind::ConnectionRefused => {
                 Err(TorcsError::ServerGone { addr: self.addr.to_string() })

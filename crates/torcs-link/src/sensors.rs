@@ -191,6 +191,76 @@ fn is_separator(b: u8) -> bool {
     b == b' ' || b == b'\t' || b == b'\n' || b == b'\r'
 }
 
+/// Exact powers of ten in f32.
+const POW10_F32: [f32; 11] = [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10];
+
+/// Clinger's fast path: a decimal `[-]digits[.digits][e[-]digits]` whose significand fits in 24 bits
+/// and whose exponent is within ±10 converts with one correctly rounded f32 operation, so the result
+/// equals `str::parse::<f32>`. `None` for anything else (the caller then uses `str::parse`).
+fn parse_fast(t: &[u8]) -> Option<f32> {
+    let (neg, mut i) = match t.first() {
+        Some(b'-') => (true, 1),
+        Some(b'+') => (false, 1),
+        _ => (false, 0),
+    };
+    let mut m: u64 = 0;
+    let mut exp: i32 = 0;
+    let mut digits = 0;
+    while i < t.len() && t[i].is_ascii_digit() {
+        m = m * 10 + u64::from(t[i] - b'0');
+        digits += 1;
+        i += 1;
+        if digits > 18 {
+            return None;
+        }
+    }
+    if i < t.len() && t[i] == b'.' {
+        i += 1;
+        while i < t.len() && t[i].is_ascii_digit() {
+            m = m * 10 + u64::from(t[i] - b'0');
+            exp -= 1;
+            digits += 1;
+            i += 1;
+            if digits > 18 {
+                return None;
+            }
+        }
+    }
+    if digits == 0 {
+        return None;
+    }
+    if i < t.len() && (t[i] == b'e' || t[i] == b'E') {
+        i += 1;
+        let eneg = match t.get(i) {
+            Some(b'-') => {
+                i += 1;
+                true
+            }
+            Some(b'+') => {
+                i += 1;
+                false
+            }
+            _ => false,
+        };
+        let start = i;
+        let mut e: i32 = 0;
+        while i < t.len() && t[i].is_ascii_digit() {
+            e = e.checked_mul(10)?.checked_add(i32::from(t[i] - b'0'))?;
+            i += 1;
+        }
+        if i == start || e > 1000 {
+            return None;
+        }
+        exp += if eneg { -e } else { e };
+    }
+    if i != t.len() || m >= 1 << 24 || exp.unsigned_abs() as usize >= POW10_F32.len() {
+        return None;
+    }
+    let p = POW10_F32[exp.unsigned_abs() as usize];
+    let v = if exp >= 0 { m as f32 * p } else { m as f32 / p };
+    Some(if neg { -v } else { v })
+}
+
 /// Parses one number token as `f32`, rejecting non-finite values.
 pub(crate) fn parse_number(
     token: &[u8],
@@ -199,6 +269,9 @@ pub(crate) fn parse_number(
     offset: usize,
 ) -> Result<f32, ParseError> {
     let bad = || ParseError::BadNumber { field, index, offset, text: lossy(token, 32) };
+    if let Some(v) = parse_fast(token) {
+        return Ok(v);
+    }
     let text = std::str::from_utf8(token).map_err(|_| bad())?;
     let v: f32 = text.parse().map_err(|_| bad())?;
     if v.is_finite() { Ok(v) } else { Err(bad()) }
@@ -375,4 +448,42 @@ pub fn push_sensors(out: &mut Vec<u8>, s: &Sensors) {
     push_group(out, "z", &[s.z]);
     push_group(out, "focus", &s.focus);
     out.push(0);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fast_number_path_equals_std_parse() {
+        // A second implementation to compare with: core's `str::parse::<f32>`.
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut text = String::new();
+        for i in 0..200_000 {
+            x = rl_core::rng::splitmix64(x);
+            let digits = (x % 9) as usize + 1;
+            let int = (x >> 8) % 10u64.pow(digits as u32);
+            let point = ((x >> 40) % (digits as u64 + 1)) as usize;
+            text.clear();
+            if i % 3 == 0 {
+                text.push('-');
+            }
+            let s = format!("{int:0digits$}");
+            text.push_str(&s[..digits - point]);
+            if point > 0 {
+                text.push('.');
+                text.push_str(&s[digits - point..]);
+            }
+            if i % 5 == 0 {
+                text.push_str(&format!("e{}", (x >> 50) as i32 % 12 - 6));
+            }
+            let want: f32 = text.parse().unwrap();
+            let got = parse_number(text.as_bytes(), "x", 0, 0).unwrap();
+            assert_eq!(got.to_bits(), want.to_bits(), "{text}");
+        }
+        for bad in ["", "-", ".", "1e", "1e+", "--1", "1.2.3", "0x10", "inf", "NaN", "1e999"] {
+            assert!(parse_number(bad.as_bytes(), "x", 0, 0).is_err(), "{bad}");
+        }
+        assert_eq!(parse_number(b".5", "x", 0, 0), Ok(0.5));
+    }
 }

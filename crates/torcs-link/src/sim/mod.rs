@@ -245,6 +245,7 @@ fn recv(
                 e.kind(),
                 std::io::ErrorKind::WouldBlock
                     | std::io::ErrorKind::TimedOut
+                    | std::io::ErrorKind::Interrupted
                     | std::io::ErrorKind::ConnectionRefused
             ) =>
         {
