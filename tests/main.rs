@@ -1,1 +1,4 @@
 //! End-to-end tests of the artpilot workspace (one binary).
+
+mod configs;
+mod experiment;

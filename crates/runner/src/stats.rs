@@ -267,12 +267,12 @@ mod tests {
 
     #[test]
     fn welch_example() {
-        // Wikipedia "Welch's t-test", example 1: t ≈ −2.46, ν ≈ 24.9, p ≈ 0.021.
+        // Wikipedia "Welch's t-test", example 1: t ≈ −2.46, ν ≈ 24.99, p ≈ 0.021.
         let a1 = [27.5, 21.0, 19.0, 23.6, 17.0, 17.9, 16.9, 20.1, 21.9, 22.6, 23.1, 19.6, 19.0, 21.7, 21.4];
         let a2 = [27.1, 22.0, 20.8, 23.4, 23.4, 23.5, 25.8, 22.0, 24.8, 20.2, 21.9, 22.1, 22.9, 20.5, 24.4];
         let w = welch(&a1, &a2).unwrap();
         assert!((w.t + 2.46).abs() < 0.005, "{w:?}");
-        assert!((w.df - 24.9).abs() < 0.05, "{w:?}");
+        assert!((w.df - 24.99).abs() < 0.01, "{w:?}");
         assert!((w.p - 0.021).abs() < 0.0005, "{w:?}");
         // Two-sided p from the quadrature CDF.
         assert!((w.p - 2.0 * (1.0 - t_cdf_by_quadrature(w.t.abs(), w.df))).abs() < 1e-8);

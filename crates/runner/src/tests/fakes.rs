@@ -1,0 +1,244 @@
+//! Small fake components with hand-known behaviour.
+
+use std::io::{Read, Write};
+use std::path::Path;
+use std::sync::{Arc, Mutex};
+
+use curiosity::{CuriosityParams, PrototypeCuriosity, RewardShaper};
+use rl_core::persist::{read_value, write_value};
+use rl_core::rng::RlRng;
+use rl_core::{
+    Agent, AgentError, ClusterError, Clusterer, Env, EnvError, EnvSpec, Mode, Persist, PersistError, Real,
+    Resonance, Rng, Step, StepInfo, Transition, UpdateStats,
+};
+
+use crate::{Factory, RunnerError};
+
+/// What the fakes saw.
+#[derive(Clone, Default)]
+pub(super) struct Log {
+    pub transitions: Arc<Mutex<Vec<Tr>>>,
+    pub learns: Arc<Mutex<usize>>,
+    pub classifies: Arc<Mutex<usize>>,
+}
+
+/// An owned transition.
+#[derive(Clone, Debug, PartialEq)]
+pub(super) struct Tr {
+    pub state: Vec<Real>,
+    pub reward: Real,
+    pub next_state: Vec<Real>,
+    pub terminated: bool,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+pub(super) enum Kind {
+    Plain,
+    Curious,
+}
+
+/// Observation x_t = 2t (bounds [0, 10]); collision (reward 0, terminated) at t = 7.
+pub(super) struct Line {
+    spec: EnvSpec,
+    t: u32,
+    running: bool,
+}
+
+impl Persist for Line {
+    fn save_state(&self, w: &mut dyn Write) -> Result<(), PersistError> {
+        write_value(w, &(self.t, self.running))
+    }
+    fn load_state(&mut self, r: &mut dyn Read) -> Result<(), PersistError> {
+        (self.t, self.running) = read_value(r, "line")?;
+        Ok(())
+    }
+}
+
+impl Env for Line {
+    fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+    fn reset(&mut self, _seed: Option<u64>) -> Result<Vec<Real>, EnvError> {
+        self.t = 0;
+        self.running = true;
+        Ok(vec![0.0])
+    }
+    fn step(&mut self, action: &[Real]) -> Result<Step, EnvError> {
+        if !self.running {
+            return Err(EnvError::NotRunning);
+        }
+        let mut a = [0.0];
+        rl_core::check_action(action, 1, &mut a)?;
+        self.t += 1;
+        let collision = self.t == 7;
+        self.running = !collision;
+        Ok(Step {
+            obs: vec![2.0 * self.t as Real],
+            reward: if collision { 0.0 } else { 1.0 },
+            terminated: collision,
+            truncated: false,
+            info: StepInfo { collision, action_clipped: 0 },
+        })
+    }
+}
+
+/// Category = floor(4u) (max 3), prototype (c/4, 1 − c/4), match 0.5; categories appear as seen.
+pub(super) struct Grid {
+    seen: Vec<usize>,
+    log: Log,
+}
+
+impl Grid {
+    fn cat(x: &[Real]) -> usize {
+        ((x[0] * 4.0).floor() as usize).min(3)
+    }
+}
+
+impl Persist for Grid {
+    fn save_state(&self, w: &mut dyn Write) -> Result<(), PersistError> {
+        write_value(w, &self.seen)
+    }
+    fn load_state(&mut self, r: &mut dyn Read) -> Result<(), PersistError> {
+        self.seen = read_value(r, "grid")?;
+        Ok(())
+    }
+}
+
+impl Clusterer for Grid {
+    fn input_dim(&self) -> usize {
+        1
+    }
+    fn state_dim(&self) -> usize {
+        2
+    }
+    fn encode(&self, x: &[Real], out: &mut [Real]) -> Result<(), ClusterError> {
+        out[0] = x[0];
+        out[1] = 1.0 - x[0];
+        Ok(())
+    }
+    fn learn(&mut self, x: &[Real]) -> Result<Resonance, ClusterError> {
+        *self.log.learns.lock().unwrap() += 1;
+        let c = Self::cat(x);
+        let created = !self.seen.contains(&c);
+        if created {
+            self.seen.push(c);
+        }
+        Ok(Resonance { category: c, match_value: 0.5, created, resonant: true })
+    }
+    fn classify(&self, x: &[Real]) -> Result<Resonance, ClusterError> {
+        *self.log.classifies.lock().unwrap() += 1;
+        Ok(Resonance { category: Self::cat(x), match_value: 0.5, created: false, resonant: true })
+    }
+    fn write_prototype(&self, category: usize, out: &mut [Real]) -> Result<(), ClusterError> {
+        let c = category as Real;
+        out[0] = c / 4.0;
+        out[1] = 1.0 - c / 4.0;
+        Ok(())
+    }
+    fn n_categories(&self) -> usize {
+        self.seen.len()
+    }
+}
+
+/// Acts with a = 0 (greedy) or a uniform draw (explore); update k ≥ 1 (from the 3rd observe on)
+/// reports q_loss = k and policy_loss = −k.
+pub(super) struct Recorder {
+    dim: usize,
+    observed: u64,
+    updates: u64,
+    log: Log,
+}
+
+impl Persist for Recorder {
+    fn save_state(&self, w: &mut dyn Write) -> Result<(), PersistError> {
+        write_value(w, &(self.observed, self.updates))
+    }
+    fn load_state(&mut self, r: &mut dyn Read) -> Result<(), PersistError> {
+        (self.observed, self.updates) = read_value(r, "recorder")?;
+        Ok(())
+    }
+}
+
+impl Agent for Recorder {
+    fn state_dim(&self) -> usize {
+        self.dim
+    }
+    fn action_dim(&self) -> usize {
+        1
+    }
+    fn begin_episode(&mut self) {}
+    fn act(&mut self, _s: &[Real], mode: Mode, rng: &mut dyn Rng) -> Result<Vec<Real>, AgentError> {
+        Ok(vec![if mode == Mode::Explore { (rng.next_u32() % 100) as Real / 100.0 } else { 0.0 }])
+    }
+    fn observe(&mut self, t: Transition<'_>) -> Result<(), AgentError> {
+        self.observed += 1;
+        self.log.transitions.lock().unwrap().push(Tr {
+            state: t.state.to_vec(),
+            reward: t.reward,
+            next_state: t.next_state.to_vec(),
+            terminated: t.terminated,
+        });
+        Ok(())
+    }
+    fn update(&mut self, _rng: &mut dyn Rng) -> Result<Option<UpdateStats>, AgentError> {
+        if self.observed < 3 {
+            return Ok(None);
+        }
+        self.updates += 1;
+        let k = self.updates as f64;
+        Ok(Some(UpdateStats { q_loss: k, policy_loss: -k }))
+    }
+    fn save(&self, dir: &Path) -> Result<(), AgentError> {
+        std::fs::write(dir.join("model"), b"x").map_err(|e| AgentError::Backend(Box::new(e)))
+    }
+    fn load(&mut self, dir: &Path) -> Result<(), AgentError> {
+        std::fs::read(dir.join("model")).map(|_| ()).map_err(|e| AgentError::Backend(Box::new(e)))
+    }
+}
+
+pub(super) struct FakeFactory {
+    pub log: Log,
+    pub kinds: Vec<Kind>,
+}
+
+impl Factory for FakeFactory {
+    fn train_env(&self) -> Result<Box<dyn Env>, RunnerError> {
+        let spec = EnvSpec::new(1, 1, vec![0.0], vec![10.0]).unwrap();
+        Ok(Box::new(Line { spec, t: 0, running: false }))
+    }
+    fn eval_env(&self) -> Result<Box<dyn Env>, RunnerError> {
+        self.train_env()
+    }
+    fn layouts(&self) -> Vec<String> {
+        vec!["one".into()]
+    }
+    fn layout_env(&self, _layout: &str) -> Result<Box<dyn Env>, RunnerError> {
+        self.train_env()
+    }
+    fn agent(
+        &self,
+        _arm: usize,
+        state_dim: usize,
+        _a: usize,
+        _init: &mut RlRng,
+    ) -> Result<Box<dyn Agent>, RunnerError> {
+        Ok(Box::new(Recorder { dim: state_dim, observed: 0, updates: 0, log: self.log.clone() }))
+    }
+    fn clusterer(&self, arm: usize, _input_dim: usize) -> Result<Option<Box<dyn Clusterer>>, RunnerError> {
+        Ok(match self.kinds[arm] {
+            Kind::Plain => None,
+            Kind::Curious => Some(Box::new(Grid { seen: Vec::new(), log: self.log.clone() })),
+        })
+    }
+    fn shaper(&self, arm: usize) -> Result<Option<Box<dyn RewardShaper>>, RunnerError> {
+        Ok(match self.kinds[arm] {
+            Kind::Plain => None,
+            Kind::Curious => {
+                Some(Box::new(PrototypeCuriosity::new(CuriosityParams::default().check().unwrap())))
+            }
+        })
+    }
+    fn baseline(&self, _layout: &str, _episodes: u32, _seed: u64) -> Result<Option<Vec<f64>>, RunnerError> {
+        Ok(None)
+    }
+}

@@ -1,0 +1,152 @@
+//! quick-2d end to end on the real crates: outputs, determinism, kill-and-resume.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+use runner::build::Built;
+use runner::metrics::{GENERALIZATION_HEADER, METRICS_HEADER};
+use runner::{Experiment, Overrides, RunOptions, RunStatus, config, run_experiment, write_report};
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("artpilot-e2e-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// quick-2d, made smaller still: 2 seeds × 600 steps, records every 200 steps.
+fn quick(out: &Path) -> Experiment {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/quick-2d.toml");
+    let mut exp =
+        config::load(&path, &Overrides { seeds: Some(2), steps: Some(600), out: Some(out.into()) }).unwrap();
+    exp.eval.every = 200;
+    exp.eval.episodes = 2;
+    exp.eval.generalization_episodes = 1;
+    exp
+}
+
+fn run(exp: &Experiment, resume: bool, stop_at: Option<u64>) -> Vec<RunStatus> {
+    let built = Built::new(exp).unwrap();
+    let stop = AtomicBool::new(false);
+    let opts = RunOptions { jobs: 2, resume, stop: &stop, stop_at, progress: false };
+    run_experiment(exp, &built, &opts).unwrap().runs.into_iter().map(|(_, s)| s).collect()
+}
+
+/// metrics.csv without its wall_seconds column.
+fn metrics_without_wall(path: &Path) -> String {
+    let text = std::fs::read_to_string(path).unwrap();
+    text.lines().map(|l| l.rsplit_once(',').unwrap().0.to_string() + "\n").collect()
+}
+
+fn run_files(exp: &Experiment) -> Vec<PathBuf> {
+    runner::experiment::plans(exp).into_iter().map(|p| p.dir).collect()
+}
+
+#[test]
+fn quick_2d_end_to_end() {
+    let out = tmp("quick");
+    let exp = quick(&out);
+    assert!(run(&exp, false, None).iter().all(|s| *s == RunStatus::Finished));
+    let built = Built::new(&exp).unwrap();
+    let (report, files) = write_report(&exp, &built).unwrap();
+    for f in &files {
+        assert!(std::fs::metadata(f).unwrap().len() > 0, "{}", f.display());
+    }
+    let dir = out.join("quick-2d");
+    for run_dir in run_files(&exp) {
+        let m = std::fs::read_to_string(run_dir.join("metrics.csv")).unwrap();
+        let mut lines = m.lines();
+        assert_eq!(lines.next(), Some(METRICS_HEADER));
+        let steps: Vec<u64> = lines.map(|l| l.split(',').next().unwrap().parse().unwrap()).collect();
+        assert_eq!(steps, [200, 400, 600]);
+        let g = std::fs::read_to_string(run_dir.join("generalization.csv")).unwrap();
+        assert_eq!(g.lines().next(), Some(GENERALIZATION_HEADER));
+        // final + best × 10 layouts × 1 episode.
+        assert_eq!(g.lines().count(), 1 + 2 * 10);
+        assert!(run_dir.join("final/agent").is_dir() && run_dir.join("best/agent").is_dir());
+        assert!(!run_dir.join(runner::CHECKPOINT).exists(), "finished runs drop their checkpoint");
+    }
+    // The clustered arms have Fuzzy ART categories, DDPG none.
+    let last = |arm: &str| {
+        let m = std::fs::read_to_string(dir.join(arm).join("seed-0/metrics.csv")).unwrap();
+        m.lines().last().unwrap().split(',').nth(4).unwrap().parse::<u64>().unwrap()
+    };
+    assert_eq!(last("DDPG"), 0);
+    assert!(last("FARTDDPG") > 0 && last("curiosity-FARTDDPG") > 0);
+    // Report: Table 3 shape, the paper's numbers, the baseline, p-values vs DDPG.
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(md.contains("| 10 | generalization:10 |"), "{md}");
+    assert!(md.contains("413.99") && md.contains("453.75") && md.contains("509.23"));
+    assert!(md.contains("reactive (baseline)"));
+    assert!(md.contains("Welch p vs DDPG"));
+    assert_eq!(report.layouts.len(), 10);
+    assert_eq!(report.reference.as_deref(), Some("DDPG"));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["arms"].as_array().unwrap().len(), 3);
+    // Cell = mean over seeds of each seed's layout mean: recompute one from generalization.csv.
+    let mut per_seed = Vec::new();
+    for seed in [0, 1] {
+        let g =
+            std::fs::read_to_string(dir.join(format!("FARTDDPG/seed-{seed}/generalization.csv"))).unwrap();
+        let v: Vec<f64> = g
+            .lines()
+            .skip(1)
+            .filter(|l| l.starts_with("final,generalization:3,"))
+            .map(|l| l.split(',').nth(3).unwrap().parse().unwrap())
+            .collect();
+        per_seed.push(v.iter().sum::<f64>() / v.len() as f64);
+    }
+    let cell = report.arms[1].final_model.per_layout[2];
+    assert!((cell - (per_seed[0] + per_seed[1]) / 2.0).abs() < 1e-9);
+    // A second run skips every finished run.
+    assert!(run(&exp, false, None).iter().all(|s| *s == RunStatus::Skipped));
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn same_seed_same_metrics() {
+    let (a, b) = (tmp("det-a"), tmp("det-b"));
+    let (ea, eb) = (quick(&a), quick(&b));
+    run(&ea, false, None);
+    run(&eb, false, None);
+    for (da, db) in run_files(&ea).into_iter().zip(run_files(&eb)) {
+        assert_eq!(
+            metrics_without_wall(&da.join("metrics.csv")),
+            metrics_without_wall(&db.join("metrics.csv"))
+        );
+        assert_eq!(
+            std::fs::read(da.join("generalization.csv")).unwrap(),
+            std::fs::read(db.join("generalization.csv")).unwrap()
+        );
+    }
+    std::fs::remove_dir_all(&a).unwrap();
+    std::fs::remove_dir_all(&b).unwrap();
+}
+
+#[test]
+fn kill_and_resume_equals_uninterrupted() {
+    let (a, b) = (tmp("res-a"), tmp("res-b"));
+    let (whole, part) = (quick(&a), quick(&b));
+    run(&whole, false, None);
+    // Stop at step 333 (mid-episode, between records), then again at 450, then finish.
+    assert!(run(&part, false, Some(333)).iter().all(|s| *s == RunStatus::Interrupted));
+    let built = Built::new(&part).unwrap();
+    let stop = AtomicBool::new(false);
+    let no_resume = RunOptions { jobs: 1, resume: false, stop: &stop, stop_at: None, progress: false };
+    let err = run_experiment(&part, &built, &no_resume).unwrap_err().to_string();
+    assert!(err.contains("--resume"), "{err}");
+    assert!(run(&part, true, Some(450)).iter().all(|s| *s == RunStatus::Interrupted));
+    assert!(run(&part, true, None).iter().all(|s| *s == RunStatus::Finished));
+    for (da, db) in run_files(&whole).into_iter().zip(run_files(&part)) {
+        assert_eq!(
+            metrics_without_wall(&da.join("metrics.csv")),
+            metrics_without_wall(&db.join("metrics.csv"))
+        );
+        assert_eq!(
+            std::fs::read(da.join("generalization.csv")).unwrap(),
+            std::fs::read(db.join("generalization.csv")).unwrap()
+        );
+    }
+    std::fs::remove_dir_all(&a).unwrap();
+    std::fs::remove_dir_all(&b).unwrap();
+}
