@@ -1,0 +1,183 @@
+//! The `artpilot` binary: errors name file, line and key with a non-zero exit; run, eval, render;
+//! a stopped run resumed from the command line equals an uninterrupted one.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_artpilot"))
+}
+
+fn quick() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/quick-2d.toml")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("artpilot-cli-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// quick-2d with `from` replaced by `to` (once), written to a temp file.
+fn variant(name: &str, from: &str, to: &str) -> PathBuf {
+    let text = std::fs::read_to_string(quick()).unwrap();
+    assert!(text.contains(from), "{from}");
+    let path = tmp(name).join("bad.toml");
+    std::fs::write(&path, text.replacen(from, to, 1)).unwrap();
+    path
+}
+
+fn line_of(path: &Path, needle: &str) -> usize {
+    std::fs::read_to_string(path).unwrap().lines().position(|l| l.contains(needle)).unwrap() + 1
+}
+
+fn check_fails(path: &Path) -> String {
+    let out = bin().arg("check").arg(path).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    String::from_utf8(out.stderr).unwrap()
+}
+
+#[test]
+fn misspelt_key() {
+    let p = variant("misspelt", "steps = 3000", "stpes = 3000");
+    let err = check_fails(&p);
+    let line = line_of(&p, "stpes");
+    assert!(err.contains(&format!("bad.toml:{line}:1:")), "{err}");
+    assert!(err.contains("key `train.stpes`") && err.contains("expected `steps`"), "{err}");
+}
+
+#[test]
+fn wrong_type() {
+    let p = variant("type", "steps = 3000", "steps = \"many\"");
+    let err = check_fails(&p);
+    let line = line_of(&p, "steps = \"many\"");
+    assert!(err.contains(&format!("bad.toml:{line}:9:")), "{err}");
+    assert!(err.contains("key `train.steps`") && err.contains("expected u64"), "{err}");
+}
+
+#[test]
+fn out_of_range_value() {
+    let p = variant(
+        "range",
+        "clusterer = { fuzzy_art = { vigilance = 0.9 } }",
+        "clusterer = { fuzzy_art = { vigilance = 1.5 } }",
+    );
+    let err = check_fails(&p);
+    let line = line_of(&p, "vigilance = 1.5");
+    assert!(err.contains(&format!("bad.toml:{line}:")), "{err}");
+    assert!(
+        err.contains("arms[1].clusterer.fuzzy_art.vigilance")
+            && err.contains("[0, 1]")
+            && err.contains("1.5"),
+        "{err}"
+    );
+    let p = variant("range2", "warmup_steps = 200", "warmup_steps = 200\ngamma = 1.5");
+    let err = check_fails(&p);
+    assert!(err.contains(&format!("bad.toml:{}:1: key `agent.gamma`", line_of(&p, "gamma"))), "{err}");
+}
+
+#[test]
+fn curiosity_without_clusterer() {
+    let p = variant("nocl", "name = \"DDPG\"", "name = \"DDPG\"\ncuriosity = {}");
+    let err = check_fails(&p);
+    assert!(err.contains("arms[0].curiosity") && err.contains("needs a clusterer"), "{err}");
+}
+
+#[test]
+fn missing_file() {
+    let err = check_fails(Path::new("/nonexistent/experiment.toml"));
+    assert!(err.contains("/nonexistent/experiment.toml") && err.contains("No such file"), "{err}");
+}
+
+#[test]
+fn check_accepts_the_shipped_configs() {
+    for name in ["quick-2d", "paper-2d", "ablation-vigilance"] {
+        let p = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../configs/{name}.toml"));
+        let out = bin().arg("check").arg(&p).output().unwrap();
+        assert!(out.status.success(), "{name}: {out:?}");
+    }
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().arg("run").arg(quick()).args(args).arg("--quiet").output().unwrap()
+}
+
+fn metrics_without_wall(path: &Path) -> String {
+    let text = std::fs::read_to_string(path).unwrap();
+    text.lines().map(|l| l.rsplit_once(',').unwrap().0.to_string() + "\n").collect()
+}
+
+#[test]
+fn run_stop_resume_eval_render() {
+    let (a, b) = (tmp("run-a"), tmp("run-b"));
+    let common = ["--seeds", "1", "--steps", "500", "--jobs", "2"];
+    let whole = run(&[&common[..], &["--out", a.to_str().unwrap()]].concat());
+    assert!(whole.status.success(), "{whole:?}");
+    let stdout = String::from_utf8(whole.stdout).unwrap();
+    assert!(
+        stdout.lines().last().unwrap().starts_with("avg_episode_reward[curiosity-FARTDDPG]: "),
+        "{stdout}"
+    );
+    assert!(a.join("quick-2d/report.md").exists() && a.join("quick-2d/avg_episode_reward.png").exists());
+    // Stopped at step 250: exit 130, checkpoints; a plain rerun refuses; --resume finishes.
+    let out_b = ["--out", b.to_str().unwrap()];
+    let stopped = run(&[&common[..], &out_b, &["--stop-at-step", "250"]].concat());
+    assert_eq!(stopped.status.code(), Some(130), "{stopped:?}");
+    assert!(b.join("quick-2d/DDPG/seed-0").join(runner::CHECKPOINT).exists());
+    let refused = run(&[&common[..], &out_b].concat());
+    assert_eq!(refused.status.code(), Some(2));
+    assert!(String::from_utf8(refused.stderr).unwrap().contains("--resume"));
+    let resumed = run(&[&common[..], &out_b, &["--resume"]].concat());
+    assert!(resumed.status.success(), "{resumed:?}");
+    for arm in ["DDPG", "FARTDDPG", "curiosity-FARTDDPG"] {
+        let (ra, rb) =
+            (a.join("quick-2d").join(arm).join("seed-0"), b.join("quick-2d").join(arm).join("seed-0"));
+        assert_eq!(
+            metrics_without_wall(&ra.join("metrics.csv")),
+            metrics_without_wall(&rb.join("metrics.csv"))
+        );
+        assert_eq!(
+            std::fs::read(ra.join("generalization.csv")).unwrap(),
+            std::fs::read(rb.join("generalization.csv")).unwrap()
+        );
+    }
+    // eval: the final model on two layouts, 2 episodes each; the mean of its printed figure matches
+    // generalization.csv (same seeds eval.seed + k).
+    let run_dir = a.join("quick-2d/FARTDDPG/seed-0");
+    let ev = bin()
+        .arg("eval")
+        .arg(&run_dir)
+        .args(["--layout", "generalization:3", "--episodes", "1"])
+        .output()
+        .unwrap();
+    assert!(ev.status.success(), "{ev:?}");
+    let text = String::from_utf8(ev.stdout).unwrap();
+    let figure: f64 =
+        text.lines().last().unwrap().strip_prefix("avg_episode_reward: ").unwrap().parse().unwrap();
+    let g = std::fs::read_to_string(run_dir.join("generalization.csv")).unwrap();
+    let expected: f64 = g
+        .lines()
+        .find(|l| l.starts_with("final,generalization:3,0,"))
+        .unwrap()
+        .split(',')
+        .nth(3)
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((figure - expected).abs() < 0.005, "eval {figure} vs generalization.csv {expected}");
+    // render: an SVG of the trajectory.
+    let svg = a.join("traj.svg");
+    let r = bin()
+        .arg("render")
+        .arg(&run_dir)
+        .arg("-o")
+        .arg(&svg)
+        .args(["--layout", "generalization:3"])
+        .output()
+        .unwrap();
+    assert!(r.status.success(), "{r:?}");
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    std::fs::remove_dir_all(&a).unwrap();
+    std::fs::remove_dir_all(&b).unwrap();
+}
