@@ -4,7 +4,9 @@
 //! candidate seeds are tried in increasing order from a base (training 1000, generalization
 //! 2000, generalization-dense 3000); a seed is kept when, for every K in 1..=20, the `circle`
 //! baseline scores below 200 both from the exact start pose and as the mean of 10
-//! evaluation-jitter episodes (seeds 0..10). The first 1 / 10 / 10 kept seeds are the built-ins.
+//! evaluation-jitter episodes (seeds 0..10) — DESIGN §6's rule — and, so that no layout is
+//! impossible, the `reactive` baseline averages at least 100 over the same 10 jittered episodes.
+//! The first 1 / 10 / 10 kept seeds are the built-ins.
 //!
 //! `cargo run --release -p sim2d --example calibrate`
 #![allow(clippy::print_stdout)]
@@ -14,6 +16,10 @@ use sim2d::{
 };
 
 fn passes(config: &sim2d::ValidSim2dConfig, layout: &sim2d::Layout) -> Result<bool, sim2d::Sim2dError> {
+    let reactive = evaluate_baseline(config, Baseline::Reactive, std::slice::from_ref(layout), 10, 0)?;
+    if reactive.mean_reward < 100.0 {
+        return Ok(false);
+    }
     let mut exact = Sim2d::new(layout.clone(), config.physics(), Jitter::NONE, rl_core::rng::stream(0, "x"));
     for k in 1..=20 {
         let kind = Baseline::Circle { after: k };

@@ -7,10 +7,10 @@ use crate::layout::{GeneratorSpec, LayoutSpec};
 /// Seed of the `training` layout (15 obstacles).
 pub const TRAINING_SEED: u64 = 1056;
 /// Seeds of the `generalization` family (10 layouts × 20 obstacles), member k = index k − 1.
-pub const GENERALIZATION_SEEDS: [u64; 10] = [2015, 2019, 2026, 2031, 2033, 2035, 2036, 2054, 2060, 2072];
+pub const GENERALIZATION_SEEDS: [u64; 10] = [2019, 2026, 2033, 2035, 2036, 2054, 2060, 2072, 2090, 2104];
 /// Seeds of the `generalization-dense` family (10 layouts × 30 obstacles).
 pub const GENERALIZATION_DENSE_SEEDS: [u64; 10] =
-    [3005, 3017, 3020, 3031, 3036, 3063, 3084, 3085, 3087, 3092];
+    [3005, 3020, 3031, 3036, 3084, 3085, 3087, 3096, 3110, 3111];
 
 /// Obstacles in `training`.
 pub const TRAINING_COUNT: usize = 15;

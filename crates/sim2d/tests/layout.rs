@@ -68,6 +68,19 @@ fn calibration_rule_holds_for_every_builtin_layout() {
     }
 }
 
+/// The search's second filter (crate README): no built-in layout is impossible — `reactive`
+/// averages at least 100 over the 10 evaluation-jitter episodes (seeds 0..10).
+#[test]
+fn reactive_baseline_survives_on_every_builtin_layout() {
+    let config = Sim2dConfig::default().check().unwrap();
+    for l in all_builtin() {
+        let m = sim2d::evaluate_baseline(&config, sim2d::Baseline::Reactive, std::slice::from_ref(&l), 10, 0)
+            .unwrap()
+            .mean_reward;
+        assert!(m >= 100.0, "{}: reactive {m}", l.name());
+    }
+}
+
 #[test]
 fn layout_errors_name_the_obstacle() {
     let ok = Rect { x: 300.0, y: 300.0, w: 30.0, h: 30.0 };
