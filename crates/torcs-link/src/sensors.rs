@@ -286,11 +286,68 @@ pub(crate) fn to_int(v: f32, token: &[u8], field: &'static str, offset: usize) -
     }
 }
 
+/// How a group's value list ended.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum End {
+    /// Still inside the group.
+    Open,
+    /// At its `)` (byte offset).
+    Closed(usize),
+    /// A `(` inside the group (byte offset).
+    Nested(usize),
+    /// The input ended inside the group.
+    Eof,
+}
+
+/// The whitespace-separated values of one group, as `(byte offset, token)`, found in one pass that
+/// also finds the group's end.
+pub(crate) struct Tokens<'a> {
+    bytes: &'a [u8],
+    i: usize,
+    end: End,
+}
+
+impl<'a> Iterator for Tokens<'a> {
+    type Item = (usize, &'a [u8]);
+
+    fn next(&mut self) -> Option<Self::Item> {
+        if self.end != End::Open {
+            return None;
+        }
+        let b = self.bytes;
+        let mut i = self.i;
+        while i < b.len() && is_separator(b[i]) {
+            i += 1;
+        }
+        if i == b.len() {
+            self.end = End::Eof;
+            return None;
+        }
+        match b[i] {
+            b')' => {
+                self.end = End::Closed(i);
+                return None;
+            }
+            b'(' => {
+                self.end = End::Nested(i);
+                return None;
+            }
+            _ => {}
+        }
+        let start = i;
+        while i < b.len() && !is_separator(b[i]) && b[i] != b')' && b[i] != b'(' {
+            i += 1;
+        }
+        self.i = i;
+        Some((start, &b[start..i]))
+    }
+}
+
 /// Splits `(name v1 v2 …)(…)` groups, calling `group(name, name_offset, values)` for each; `values`
 /// yields `(offset, token)`. Shared by the sensor and the action parser.
 pub(crate) fn for_each_group(
     bytes: &[u8],
-    mut group: impl FnMut(&[u8], usize, &mut dyn Iterator<Item = (usize, &[u8])>) -> Result<(), ParseError>,
+    mut group: impl FnMut(&[u8], usize, &mut Tokens<'_>) -> Result<(), ParseError>,
 ) -> Result<(), ParseError> {
     let n = bytes.len();
     let mut pos = 0;
@@ -314,35 +371,20 @@ pub(crate) fn for_each_group(
         if name.is_empty() {
             return Err(ParseError::EmptyName { offset: name_start });
         }
-        // Find the closing parenthesis first, so `values` only sees this group.
-        let mut close = pos;
-        while close < n && bytes[close] != b')' {
-            if bytes[close] == b'(' {
-                return Err(ParseError::UnexpectedByte { offset: close, found: b'(', expected: "')'" });
+        let mut values = Tokens { bytes, i: pos, end: End::Open };
+        let result = group(name, name_start, &mut values);
+        // Structural errors come first; then the group's own (its values were all seen).
+        for _ in values.by_ref() {}
+        match values.end {
+            End::Closed(close) => pos = close + 1,
+            End::Nested(at) => {
+                return Err(ParseError::UnexpectedByte { offset: at, found: b'(', expected: "')'" });
             }
-            close += 1;
+            End::Eof | End::Open => {
+                return Err(ParseError::Unterminated { name: lossy(name, 40), offset: open });
+            }
         }
-        if close == n {
-            return Err(ParseError::Unterminated { name: lossy(name, 40), offset: open });
-        }
-        let body = &bytes[pos..close];
-        let base = pos;
-        let mut i = 0;
-        let mut values = std::iter::from_fn(move || {
-            while i < body.len() && is_separator(body[i]) {
-                i += 1;
-            }
-            if i == body.len() {
-                return None;
-            }
-            let start = i;
-            while i < body.len() && !is_separator(body[i]) {
-                i += 1;
-            }
-            Some((base + start, &body[start..i]))
-        });
-        group(name, name_start, &mut values)?;
-        pos = close + 1;
+        result?;
     }
 }
 
