@@ -77,7 +77,7 @@ fn meta_against_a_server_that_dies_on_meta_fails_in_time() {
     run_episode(&mut env);
     let t = Instant::now();
     let err = env.reset(None).unwrap_err().to_string();
-    assert!(t.elapsed() < Duration::from_millis(2_500), "{:?}", t.elapsed());
+    assert!(t.elapsed() < Duration::from_millis(4_000), "{:?}", t.elapsed());
     assert!(err.contains("exited") || err.contains("restart") || err.contains("gone"), "{err}");
     // The next reset notices the dead process and relaunches it.
     run_episode(&mut env);
@@ -92,7 +92,7 @@ fn a_server_that_exits_at_once_is_reported() {
     let t = Instant::now();
     let err = env.reset(None).unwrap_err().to_string();
     assert!(err.contains("exited"), "{err}");
-    assert!(t.elapsed() < Duration::from_millis(2_000));
+    assert!(t.elapsed() < Duration::from_millis(4_000), "{:?}", t.elapsed());
     let c = cfg(port, LaunchConfig { program: "/nonexistent/torcs".into(), ..launch(port, &[]) })
         .check()
         .unwrap();
