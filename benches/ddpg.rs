@@ -1,6 +1,102 @@
-//! Placeholder: the bench lands with its crate.
+//! DDPG benches (DESIGN §9): one `update` at batch 64 for (state 10, action 1, [64, 64]) and
+//! (state 29, action 3, [300, 600]); `act` at batch 1; the actor forward pass at batch 1 and 64.
+//! One thread (`Par::Seq`). Run: `cargo bench --bench ddpg`.
 #![allow(missing_docs)]
-use criterion::{Criterion, criterion_group, criterion_main};
-fn placeholder(_c: &mut Criterion) {}
-criterion_group!(benches, placeholder);
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
+use ddpg::{Ddpg, DdpgParams};
+use rand::RngExt;
+use rl_core::rng::{RlRng, stream};
+use rl_core::{Agent, Mode, Transition};
+
+/// An agent past warm-up with 10,000 random transitions stored and 100 updates done.
+fn agent(s: usize, a: usize, hidden: &[usize]) -> (Ddpg, RlRng) {
+    let mut rng = stream(1, "bench");
+    let p = DdpgParams::default().hidden(hidden.to_vec()).replay_capacity(10_000).warmup_steps(0);
+    let mut agent = Ddpg::new(p.check().expect("params"), s, a, &mut rng).expect("agent");
+    for _ in 0..10_000 {
+        let st: Vec<f32> = (0..s).map(|_| rng.random::<f32>()).collect();
+        let ac: Vec<f32> = (0..a).map(|_| 2.0 * rng.random::<f32>() - 1.0).collect();
+        let nx: Vec<f32> = (0..s).map(|_| rng.random::<f32>()).collect();
+        let t =
+            Transition { state: &st, action: &ac, reward: rng.random(), next_state: &nx, terminated: false };
+        agent.observe(t).expect("observe");
+    }
+    for _ in 0..100 {
+        agent.update(&mut rng).expect("update");
+    }
+    (agent, rng)
+}
+
+const CASES: [(usize, usize, &[usize]); 2] = [(10, 1, &[64, 64]), (29, 3, &[300, 600])];
+
+fn name(s: usize, a: usize, h: &[usize]) -> String {
+    format!("s{s}_a{a}_{}", h.iter().map(|x| x.to_string()).collect::<Vec<_>>().join("x"))
+}
+
+fn bench_update(c: &mut Criterion) {
+    let mut g = c.benchmark_group("update_batch64");
+    for (s, a, h) in CASES {
+        let (mut agent, mut rng) = agent(s, a, h);
+        g.bench_function(BenchmarkId::new("update", name(s, a, h)), |b| {
+            b.iter(|| black_box(agent.update(&mut rng).expect("update")))
+        });
+    }
+    g.finish();
+}
+
+fn bench_act(c: &mut Criterion) {
+    let mut g = c.benchmark_group("act_batch1");
+    for (s, a, h) in CASES {
+        let (mut agent, mut rng) = agent(s, a, h);
+        let state: Vec<f32> = (0..s).map(|i| (i as f32 * 0.37).sin()).collect();
+        let mut out = vec![0.0; a];
+        for mode in [Mode::Greedy, Mode::Explore] {
+            let id = BenchmarkId::new(format!("act_into_{mode:?}"), name(s, a, h));
+            g.bench_function(id, |b| {
+                b.iter(|| {
+                    agent.act_into(black_box(&state), mode, &mut rng, &mut out).expect("act");
+                    black_box(&out);
+                })
+            });
+        }
+        g.bench_function(BenchmarkId::new("act_trait", name(s, a, h)), |b| {
+            b.iter(|| black_box(agent.act(black_box(&state), Mode::Greedy, &mut rng).expect("act")))
+        });
+    }
+    g.finish();
+}
+
+fn bench_forward(c: &mut Criterion) {
+    let mut g = c.benchmark_group("actor_forward");
+    for (s, a, h) in CASES {
+        let (agent, mut rng) = agent(s, a, h);
+        let actor = agent.actor();
+        for batch in [1, 64] {
+            let mut ws = actor.workspace(batch);
+            for x in ws.input_mut(batch) {
+                *x = rng.random();
+            }
+            g.bench_function(BenchmarkId::new(format!("batch{batch}"), name(s, a, h)), |b| {
+                b.iter(|| {
+                    actor.forward(&mut ws, batch);
+                    black_box(ws.output(batch));
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
+fn config() -> Criterion {
+    Criterion::default()
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(3))
+        .sample_size(30)
+}
+
+criterion_group! { name = benches; config = config(); targets = bench_update, bench_act, bench_forward }
 criterion_main!(benches);

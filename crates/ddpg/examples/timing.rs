@@ -27,6 +27,15 @@ fn setup(s: usize, a: usize, hidden: Vec<usize>) -> (Ddpg, rl_core::rng::RlRng) 
     (agent, rng)
 }
 
+/// Nanoseconds this thread has run on a CPU (Linux schedstat), so other load on the machine does
+/// not count; 0 where unavailable.
+fn cpu_ns() -> u64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().and_then(|x| x.parse().ok()))
+        .unwrap_or(0)
+}
+
 fn main() {
     let which = std::env::args().nth(1).unwrap_or_default();
     for (s, a, h, n) in [(10, 1, vec![64, 64], 20000), (29, 3, vec![300, 600], 300)] {
@@ -38,17 +47,21 @@ fn main() {
             agent.update(&mut rng).unwrap();
         }
         let t = Instant::now();
+        let c0 = cpu_ns();
         for _ in 0..n {
             agent.update(&mut rng).unwrap();
         }
         let dt = t.elapsed().as_secs_f64() / n as f64;
-        println!("update s{s} a{a} {h:?}: {:.1} us", dt * 1e6);
+        let cpu = (cpu_ns() - c0) as f64 / n as f64 / 1e3;
+        println!("update s{s} a{a} {h:?}: wall {:.1} us, on-CPU {cpu:.1} us", dt * 1e6);
         let st = vec![0.3f32; s];
         let mut out = vec![0.0; a];
         let t = Instant::now();
+        let c0 = cpu_ns();
         for _ in 0..20000 {
             agent.act_into(&st, Mode::Greedy, &mut rng, &mut out).unwrap();
         }
-        println!("act: {:.2} us", t.elapsed().as_secs_f64() / 20000.0 * 1e6);
+        let cpu = (cpu_ns() - c0) as f64 / 20000.0 / 1e3;
+        println!("act: wall {:.2} us, on-CPU {cpu:.2} us", t.elapsed().as_secs_f64() / 20000.0 * 1e6);
     }
 }

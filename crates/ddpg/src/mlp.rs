@@ -54,7 +54,6 @@ pub struct MlpWorkspace {
     capacity: usize,
     acts: Vec<Vec<f32>>,
     dz: [Vec<f32>; 2],
-    cur: usize,
     wt: Vec<f32>,
     tmp: Vec<f32>,
 }
@@ -167,7 +166,6 @@ impl Mlp {
             capacity,
             acts: self.sizes.iter().map(|&s| vec![0.0; s * capacity]).collect(),
             dz: [vec![0.0; max * capacity], vec![0.0; max * capacity]],
-            cur: 0,
             wt: vec![0.0; thin.unwrap_or(0)],
             tmp: vec![0.0; thin.unwrap_or(0)],
         }
@@ -202,7 +200,6 @@ impl Mlp {
                 Activation::Linear => {}
             }
         }
-        ws.cur = 0;
     }
 
     /// Backward pass for the last [`Mlp::forward`] on `ws` (the parameters must not have changed
@@ -279,7 +276,6 @@ impl Mlp {
                 kernels::dots(cols, out, r, dzl, batch, &mut out_buf[..r * batch], false);
             }
         }
-        ws.cur = cur;
     }
 }
 
@@ -308,6 +304,13 @@ impl MlpWorkspace {
     /// Output of layer `l` (0-based) of the last forward pass.
     pub fn layer_output(&self, l: usize, batch: usize) -> &[f32] {
         &self.acts[l + 1][..self.sizes[l + 1] * batch]
+    }
+
+    /// The output of the last forward pass and the buffer for dL/d(output), together.
+    pub fn output_and_grad_mut(&mut self, batch: usize) -> (&[f32], &mut [f32]) {
+        let l = self.sizes.len() - 1;
+        let n = self.sizes[l] * batch;
+        (&self.acts[l][..n], &mut self.dz[0][..n])
     }
 
     /// Where to write dL/d(output) (output_dim × batch) before [`Mlp::backward`].

@@ -149,19 +149,19 @@ impl ReplayBuffer {
         self.next
     }
 
-    /// Reads back the transition in slot `i` as (state, action, reward, next_state, terminated).
-    pub fn get(&self, i: usize) -> Option<(&[f32], &[f32], f32, &[f32], bool)> {
+    /// Reads back the transition in slot `i` (slots fill 0, 1, … and wrap at capacity).
+    pub fn get(&self, i: usize) -> Option<Transition<'_>> {
         if i >= self.len {
             return None;
         }
         let (s, a) = (self.state_dim, self.action_dim);
-        Some((
-            &self.states[i * s..(i + 1) * s],
-            &self.actions[i * a..(i + 1) * a],
-            self.rewards[i],
-            &self.next_states[i * s..(i + 1) * s],
-            self.terminated[i] != 0.0,
-        ))
+        Some(Transition {
+            state: &self.states[i * s..(i + 1) * s],
+            action: &self.actions[i * a..(i + 1) * a],
+            reward: self.rewards[i],
+            next_state: &self.next_states[i * s..(i + 1) * s],
+            terminated: self.terminated[i] != 0.0,
+        })
     }
 
     /// Fills `batch` with `batch.size()` transitions drawn uniformly with replacement from `rng`
@@ -256,10 +256,10 @@ mod tests {
         // Pushes 0..5 into 3 slots: slot 0 ← 3, slot 1 ← 4, slot 2 ← 2.
         assert_eq!(b.len(), 3);
         assert_eq!(b.next_slot(), 2);
-        assert_eq!(b.get(0).unwrap(), (&[3.0f32][..], &[-0.3f32][..], 6.0, &[4.0f32][..], false));
-        assert_eq!(b.get(1).unwrap().0, &[4.0]);
-        assert!(b.get(1).unwrap().4);
-        assert_eq!(b.get(2).unwrap().0, &[2.0]);
+        assert_eq!(b.get(0).unwrap(), t(&[3.0], &[-0.3], 6.0, &[4.0], false));
+        assert_eq!(b.get(1).unwrap().state, &[4.0]);
+        assert!(b.get(1).unwrap().terminated);
+        assert_eq!(b.get(2).unwrap().state, &[2.0]);
         assert!(b.get(3).is_none());
     }
 

@@ -45,9 +45,9 @@ pub fn critic_loss_grad(
         sum += f64::from(q - y).powi(2);
     }
     // dL/dQ_b = 2 (Q_b − y_b) / B.
-    for b in 0..batch {
-        let q = ws.output(batch)[b];
-        ws.output_grad_mut(batch)[b] = scale * (q - targets[b]);
+    let (q, dq) = ws.output_and_grad_mut(batch);
+    for ((d, &q), &y) in dq.iter_mut().zip(q).zip(targets) {
+        *d = scale * (q - y);
     }
     critic.backward(ws, batch, Some(grad), None);
     sum / batch as f64
