@@ -78,12 +78,15 @@ fn main() -> anyhow::Result<()> {
     if args.epochs == 0 {
         bail!("--epochs must be at least 1");
     }
+    let params = FuzzyArtParams::<f64>::default()
+        .vigilance(args.rho)
+        .choice(args.alpha)
+        .learning_rate(args.beta)
+        .check()?;
     let text =
         std::fs::read_to_string(&args.data).with_context(|| format!("reading {}", args.data.display()))?;
     let (rows, dim) = read_rows(&text).with_context(|| args.data.display().to_string())?;
-    let params =
-        FuzzyArtParams::<f64>::default().vigilance(args.rho).choice(args.alpha).learning_rate(args.beta);
-    let mut art = FuzzyArt::new(params.check()?, dim)?;
+    let mut art = FuzzyArt::new(params, dim)?;
     let stdout = std::io::stdout();
     let mut out = BufWriter::new(stdout.lock());
     for _ in 0..args.epochs {

@@ -239,15 +239,13 @@ impl<F: Float> FuzzyArt<F> {
         }
         let scan = self.scan(x);
         if let Some(j) = scan.resonant {
-            let match_value = self.match_value(x, j);
-            self.update(x, j);
+            let match_value = self.update(x, j);
             return FuzzyResonance { category: j, match_value, created: false, resonant: true };
         }
         match self.params.max_categories() {
             Some(max) if self.n >= max.get() => {
                 let j = scan.best;
-                let match_value = self.match_value(x, j);
-                self.update(x, j);
+                let match_value = self.update(x, j);
                 FuzzyResonance { category: j, match_value, created: false, resonant: false }
             }
             _ => self.commit(x),
@@ -258,34 +256,42 @@ impl<F: Float> FuzzyArt<F> {
         F::scan(self.arch, x, &self.w, self.cap, &self.norms, self.n, self.params.choice(), self.theta)
     }
 
-    /// Complement-coded component i of `x`.
-    #[inline]
-    fn input(&self, x: &[F], i: usize) -> F {
-        if i < self.input_dim { x[i] } else { F::ONE - x[i - self.input_dim] }
-    }
-
     /// M_j = |I ∧ w_j| / d, the sum in index order.
     fn match_value(&self, x: &[F], j: usize) -> F {
+        let (d, cap) = (self.input_dim, self.cap);
         let mut s = F::ZERO;
-        for i in 0..self.state_dim() {
-            s += fuzzy_min(self.input(x, i), self.w[i * self.cap + j]);
+        for (i, &v) in x.iter().enumerate() {
+            s += fuzzy_min(v, self.w[i * cap + j]);
+        }
+        for (i, &v) in x.iter().enumerate() {
+            s += fuzzy_min(F::ONE - v, self.w[(d + i) * cap + j]);
         }
         s / self.dim
     }
 
-    /// w_j ← β (I ∧ w_j) + (1 − β) w_j, then |w_j| recomputed in index order.
-    fn update(&mut self, x: &[F], j: usize) {
-        let beta = self.params.learning_rate();
+    /// w_j ← β (I ∧ w_j) + (1 − β) w_j, |w_j| recomputed in index order; returns the match
+    /// M_j = |I ∧ w_j| / d of the weights before the update (the same sum as [`Self::match_value`]).
+    fn update(&mut self, x: &[F], j: usize) -> F {
+        let (d, cap) = (self.input_dim, self.cap);
+        let (beta, keep) = (self.params.learning_rate(), self.one_minus_beta);
+        let mut num = F::ZERO;
         let mut norm = F::ZERO;
-        for i in 0..self.state_dim() {
-            let ii = self.input(x, i);
-            let slot = &mut self.w[i * self.cap + j];
+        let mut step = |slot: &mut F, input: F| {
             let old = *slot;
-            let new = beta * fuzzy_min(ii, old) + self.one_minus_beta * old;
+            let m = fuzzy_min(input, old);
+            num += m;
+            let new = beta * m + keep * old;
             *slot = new;
             norm += new;
+        };
+        for (i, &v) in x.iter().enumerate() {
+            step(&mut self.w[i * cap + j], v);
+        }
+        for (i, &v) in x.iter().enumerate() {
+            step(&mut self.w[(d + i) * cap + j], F::ONE - v);
         }
         self.norms[j] = norm;
+        num / self.dim
     }
 
     /// Commits a new category w = I.
@@ -294,11 +300,16 @@ impl<F: Float> FuzzyArt<F> {
             self.grow();
         }
         let j = self.n;
+        let (d, cap) = (self.input_dim, self.cap);
         let mut norm = F::ZERO;
-        for i in 0..self.state_dim() {
-            let v = self.input(x, i);
-            self.w[i * self.cap + j] = v;
+        for (i, &v) in x.iter().enumerate() {
+            self.w[i * cap + j] = v;
             norm += v;
+        }
+        for (i, &v) in x.iter().enumerate() {
+            let c = F::ONE - v;
+            self.w[(d + i) * cap + j] = c;
+            norm += c;
         }
         self.norms[j] = norm;
         self.n += 1;

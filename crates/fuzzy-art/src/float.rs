@@ -87,10 +87,6 @@ pub(crate) mod private {
 
 use private::Scan;
 
-/// Indices 0..16 for the lanes of an index vector.
-const IOTA32: [u32; 16] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15];
-const IOTA64: [u64; 16] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15];
-
 /// Category capacity is always a multiple of this (covers every SIMD width, 512-bit f32 included).
 pub(crate) const CAP_QUANTUM: usize = 16;
 
@@ -105,9 +101,13 @@ struct ScanOp<'a, T> {
     theta: T,
 }
 
-/// Reduces per-lane trackers: the largest T, ties to the lowest index; `-1` marks "none".
-fn reduce_lanes<T: PartialOrd + Copy>(t: &[T], idx: &[u64], none: T) -> Option<usize> {
-    let mut best: Option<(T, u64)> = None;
+/// Lane indices 0..16.
+const IOTA32: [u32; 16] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15];
+const IOTA64: [u64; 16] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15];
+
+/// The largest `t` over lanes, ties to the lowest index; `None` when every `t` is `none`.
+fn reduce_lanes<T: PartialOrd + Copy>(t: &[T], idx: &[usize], none: T) -> Option<usize> {
+    let mut best: Option<(T, usize)> = None;
     for (&tv, &iv) in t.iter().zip(idx) {
         if tv.partial_cmp(&none) != Some(std::cmp::Ordering::Greater) {
             continue;
@@ -117,15 +117,15 @@ fn reduce_lanes<T: PartialOrd + Copy>(t: &[T], idx: &[u64], none: T) -> Option<u
             _ => Some((tv, iv)),
         };
     }
-    best.map(|(_, i)| i as usize)
+    best.map(|(_, i)| i)
 }
 
 macro_rules! impl_float {
     (
-        $t:ty, $u:ty, $bits:ty, $iota:ident,
-        $splat:ident, $min:ident, $add:ident, $div:ident, $ge:ident, $gt:ident, $select:ident,
-        $splat_u:ident, $add_u:ident, $select_u:ident, $as_simd:ident, $as_mut_simd:ident,
-        $as_simd_u:ident, $as_mut_simd_u:ident, $deser:ident, $vec:ident, $uvec:ident
+        $t:ty, $u:ty, $iota:ident, $vec:ident, $uvec:ident, $deser:ident,
+        $splat:ident, $min:ident, $add:ident, $div:ident, $mul:ident, $ge:ident, $gt:ident,
+        $select:ident, $and_m:ident, $or_m:ident, $reduce_max:ident, $as_simd:ident, $as_mut_simd:ident,
+        $splat_u:ident, $add_u:ident, $select_u:ident, $as_simd_u:ident, $as_mut_simd_u:ident
     ) => {
         impl WithSimd for ScanOp<'_, $t> {
             type Output = Scan;
@@ -137,18 +137,24 @@ macro_rules! impl_float {
                 let x = self.x;
                 let d = x.len();
                 let two_d = 2 * d;
-                let w = &self.w[..two_d * self.cap];
+                let cap = self.cap;
+                let w = &self.w[..two_d * cap];
                 let n_chunks = self.n.div_ceil(lanes);
                 let zero = simd.$splat(0.0);
+                let one = simd.$splat(1.0);
                 let none = simd.$splat(-1.0);
                 let alpha = simd.$splat(self.alpha);
                 let theta = simd.$splat(self.theta);
-                let step = simd.$splat_u(lanes as $u);
-                let mut idx = S::$as_simd_u(&$iota[..lanes]).0[0];
-                let mut best_t = none;
-                let mut best_i = simd.$splat_u(0);
-                let mut res_t = none;
-                let mut res_i = simd.$splat_u(0);
+                let iota = S::$as_simd_u(&$iota[..lanes]).0[0];
+                // Per-lane trackers (T and index of the best, and of the best passing vigilance;
+                // strict `>` keeps the earlier, lower index) and their maxima over lanes, which
+                // drive a division-free filter so that most blocks never divide.
+                let mut best_tv = none;
+                let mut best_iv = simd.$splat_u(0);
+                let mut res_tv = none;
+                let mut res_iv = simd.$splat_u(0);
+                let mut best_v = none;
+                let mut res_v = none;
 
                 macro_rules! block {
                     ($k:expr, $nb:literal) => {{
@@ -157,31 +163,51 @@ macro_rules! impl_float {
                         for i in 0..two_d {
                             let xi = if i < d { x[i] } else { 1.0 - x[i - d] };
                             let xv = simd.$splat(xi);
-                            let base = i * self.cap + k * lanes;
+                            let base = i * cap + k * lanes;
                             let row = S::$as_simd(&w[base..base + $nb * lanes]).0;
                             for b in 0..$nb {
                                 acc[b] = simd.$add(acc[b], simd.$min(xv, row[b]));
                             }
                         }
                         let norms = S::$as_simd(&self.norms[k * lanes..(k + $nb) * lanes]).0;
+                        // Exact filter: T = fl(num / den) > b needs num > b·den (real), and then
+                        // fl(b·den) <= num (rounding is monotonic and num is a float). So a lane
+                        // with num < fl(b·den) cannot beat the current maximum b.
+                        let mut den = [zero; $nb];
+                        let mut any = simd.$gt(zero, one);
                         for b in 0..$nb {
-                            let t = simd.$div(acc[b], simd.$add(alpha, norms[b]));
-                            let m = simd.$gt(t, best_t);
-                            best_t = simd.$select(m, t, best_t);
-                            best_i = simd.$select_u(m, idx, best_i);
-                            let tr = simd.$select(simd.$ge(acc[b], theta), t, none);
-                            let m = simd.$gt(tr, res_t);
-                            res_t = simd.$select(m, tr, res_t);
-                            res_i = simd.$select_u(m, idx, res_i);
-                            idx = simd.$add_u(idx, step);
+                            den[b] = simd.$add(alpha, norms[b]);
+                            let beats_best = simd.$ge(acc[b], simd.$mul(best_v, den[b]));
+                            let beats_res = simd
+                                .$and_m(simd.$ge(acc[b], theta), simd.$ge(acc[b], simd.$mul(res_v, den[b])));
+                            any = simd.$or_m(any, simd.$or_m(beats_best, beats_res));
+                        }
+                        if simd.$reduce_max(simd.$select(any, one, zero)) > 0.0 {
+                            for b in 0..$nb {
+                                let idx = simd.$add_u(simd.$splat_u(((k + b) * lanes) as $u), iota);
+                                let t = simd.$div(acc[b], den[b]);
+                                let m = simd.$gt(t, best_tv);
+                                best_tv = simd.$select(m, t, best_tv);
+                                best_iv = simd.$select_u(m, idx, best_iv);
+                                let tr = simd.$select(simd.$ge(acc[b], theta), t, none);
+                                let m = simd.$gt(tr, res_tv);
+                                res_tv = simd.$select(m, tr, res_tv);
+                                res_iv = simd.$select_u(m, idx, res_iv);
+                            }
+                            best_v = simd.$splat(simd.$reduce_max(best_tv));
+                            res_v = simd.$splat(simd.$reduce_max(res_tv));
                         }
                     }};
                 }
 
                 let mut k = 0;
-                while k + 4 <= n_chunks {
-                    block!(k, 4);
-                    k += 4;
+                while k + 8 <= n_chunks {
+                    block!(k, 8);
+                    k += 8;
+                }
+                while k + 2 <= n_chunks {
+                    block!(k, 2);
+                    k += 2;
                 }
                 while k < n_chunks {
                     block!(k, 1);
@@ -192,15 +218,15 @@ macro_rules! impl_float {
                 let mut bi = [0 as $u; 16];
                 let mut rt = [0.0 as $t; 16];
                 let mut ri = [0 as $u; 16];
-                S::$as_mut_simd(&mut bt[..lanes]).0[0] = best_t;
-                S::$as_mut_simd_u(&mut bi[..lanes]).0[0] = best_i;
-                S::$as_mut_simd(&mut rt[..lanes]).0[0] = res_t;
-                S::$as_mut_simd_u(&mut ri[..lanes]).0[0] = res_i;
-                let bi64 = bi.map(|v| v as u64);
-                let ri64 = ri.map(|v| v as u64);
+                S::$as_mut_simd(&mut bt[..lanes]).0[0] = best_tv;
+                S::$as_mut_simd_u(&mut bi[..lanes]).0[0] = best_iv;
+                S::$as_mut_simd(&mut rt[..lanes]).0[0] = res_tv;
+                S::$as_mut_simd_u(&mut ri[..lanes]).0[0] = res_iv;
+                let bi = bi.map(|v| v as usize);
+                let ri = ri.map(|v| v as usize);
                 Scan {
-                    best: reduce_lanes(&bt[..lanes], &bi64[..lanes], -1.0).unwrap_or(0),
-                    resonant: reduce_lanes(&rt[..lanes], &ri64[..lanes], -1.0),
+                    best: reduce_lanes(&bt[..lanes], &bi[..lanes], -1.0).unwrap_or(0),
+                    resonant: reduce_lanes(&rt[..lanes], &ri[..lanes], -1.0),
                 }
             }
         }
@@ -260,48 +286,54 @@ macro_rules! impl_float {
 impl_float!(
     f32,
     u32,
-    u32,
     IOTA32,
+    f32s,
+    u32s,
+    deserialize_f32,
     splat_f32s,
     min_f32s,
     add_f32s,
     div_f32s,
+    mul_f32s,
     greater_than_or_equal_f32s,
     greater_than_f32s,
     select_f32s,
+    and_m32s,
+    or_m32s,
+    reduce_max_f32s,
+    as_simd_f32s,
+    as_mut_simd_f32s,
     splat_u32s,
     add_u32s,
     select_u32s,
-    as_simd_f32s,
-    as_mut_simd_f32s,
     as_simd_u32s,
-    as_mut_simd_u32s,
-    deserialize_f32,
-    f32s,
-    u32s
+    as_mut_simd_u32s
 );
 impl_float!(
     f64,
     u64,
-    u64,
     IOTA64,
+    f64s,
+    u64s,
+    deserialize_f64,
     splat_f64s,
     min_f64s,
     add_f64s,
     div_f64s,
+    mul_f64s,
     greater_than_or_equal_f64s,
     greater_than_f64s,
     select_f64s,
+    and_m64s,
+    or_m64s,
+    reduce_max_f64s,
+    as_simd_f64s,
+    as_mut_simd_f64s,
     splat_u64s,
     add_u64s,
     select_u64s,
-    as_simd_f64s,
-    as_mut_simd_f64s,
     as_simd_u64s,
-    as_mut_simd_u64s,
-    deserialize_f64,
-    f64s,
-    u64s
+    as_mut_simd_u64s
 );
 
 /// Visitor behind [`private::Sealed::deserialize_exact`].
