@@ -45,6 +45,9 @@ struct Args {
     /// Gaussian exploration σ.
     #[arg(long)]
     sigma: Option<f64>,
+    /// Write the trained model (safetensors + JSON) into this directory.
+    #[arg(long)]
+    save: Option<std::path::PathBuf>,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -86,6 +89,14 @@ fn main() -> anyhow::Result<()> {
         report.last_train_returns,
         start.elapsed().as_secs_f64()
     );
+    if let Some(dir) = &args.save {
+        use rl_core::Agent;
+        report.agent.save(dir)?;
+        let mut agent = report.agent.clone();
+        let mut rng = rl_core::rng::stream(0, "unused");
+        let a = agent.act(&[1.0, 0.0, 0.5], rl_core::Mode::Greedy, &mut rng)?;
+        println!("model saved to {}; greedy action at obs (1, 0, 0.5): {:.7}", dir.display(), a[0]);
+    }
     println!("avg_episode_reward: {:.2}", report.avg_episode_reward);
     Ok(())
 }

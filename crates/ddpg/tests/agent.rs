@@ -1,6 +1,7 @@
 //! The agent through its public API: warm-up, exploration, the update's maths, determinism,
 //! resume, model files and error handling.
 
+#[path = "support/common.rs"]
 mod common;
 
 use common::*;

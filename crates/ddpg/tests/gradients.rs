@@ -1,5 +1,6 @@
 //! Finite-difference checks of the hand-written backward pass against an f64 reference.
 
+#[path = "support/common.rs"]
 mod common;
 
 use common::*;

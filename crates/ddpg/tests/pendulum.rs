@@ -33,7 +33,12 @@ fn dynamics_match_gym_pendulum_v1() {
 
 #[test]
 fn ddpg_learns_to_swing_up_the_pendulum() {
-    let r = train(support::pendulum::example_params().check().unwrap(), 8_000, 0, 10);
-    // Random / untrained policies score about −1,200 to −1,500 here.
+    let params = example_params().check().unwrap();
+    // The untrained policy (μ ≈ 0: no torque) scores about −1,200 on the same evaluation episodes.
+    let mut fresh = ddpg::Ddpg::new(params.clone(), 3, 1, &mut rl_core::rng::stream(0, "ddpg.init")).unwrap();
+    let untrained = evaluate(&mut fresh, 10, 1_000_000);
+    assert!(untrained < -700.0, "untrained {untrained}");
+    // 8,000 steps (40 episodes): seed 0 reaches about −150 (seeds 1, 2: −172, −156).
+    let r = train(params, 8_000, 0, 10);
     assert!(r.avg_episode_reward > -400.0, "avg_episode_reward {}", r.avg_episode_reward);
 }
