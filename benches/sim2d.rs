@@ -48,7 +48,7 @@ fn bench(c: &mut Criterion) {
                 Pose {
                     x: 30.0 + 540.0 * u(&mut rng),
                     y: 30.0 + 540.0 * u(&mut rng),
-                    theta: 6.28 * u(&mut rng) - 3.14,
+                    theta: std::f64::consts::TAU * u(&mut rng) - std::f64::consts::PI,
                 }
             })
             .collect();
