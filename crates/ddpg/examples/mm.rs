@@ -35,17 +35,18 @@ fn t(name: &str, m: usize, n: usize, k: usize, ta: bool, tb: bool) {
         2.0 * (m * n * k) as f64 / dt / 1e9
     );
 }
+fn cpu_ns() -> u64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat").ok().and_then(|s| s.split_whitespace().next().and_then(|x| x.parse().ok())).unwrap_or(0)
+}
 fn main() {
-    for (ta, tb) in [(false, false), (true, false), (false, true)] {
-        t("sq", 64, 64, 64, ta, tb);
-    }
-    t("in", 64, 64, 11, false, false);
-    t("dw_in", 64, 11, 64, false, true);
-    for (ta, tb) in [(false, false), (true, false), (false, true)] {
-        t("big", 600, 64, 300, ta, tb);
-    }
-    t("big_in", 300, 64, 32, false, false);
-    t("big_dw", 300, 32, 64, false, true);
-    t("mv", 64, 1, 64, false, false);
-    t("mvbig", 600, 1, 300, false, false);
+    t("fwd", 600, 64, 300, false, false);
+    t("dW", 600, 300, 64, false, true);
+    t("dX", 300, 64, 600, true, false);
+    t("fwd0", 300, 64, 32, false, false);
+    t("dW0", 300, 32, 64, false, true);
+    t("sq", 64, 64, 64, false, false);
+    t("sqdW", 64, 64, 64, false, true);
+    t("sqdX", 64, 64, 64, true, false);
+    t("in0", 64, 64, 11, false, false);
+    t("dW0s", 64, 11, 64, false, true);
 }
