@@ -170,7 +170,7 @@ pub fn t_cdf(t: f64, df: f64) -> f64 {
 
 /// Quantile of Student's t: the `t` with `t_cdf(t, df) = p`, p ∈ (0, 1) (bisection to 1e-12).
 pub fn t_quantile(p: f64, df: f64) -> f64 {
-    if !(p > 0.0 && p < 1.0) || !(df > 0.0) {
+    if !(p > 0.0 && p < 1.0 && df > 0.0) {
         return f64::NAN;
     }
     if p < 0.5 {

@@ -118,6 +118,7 @@ pub struct Run {
 /// Maps a raw observation to the agent's state: [0,1] by the spec (clipped features counted), then
 /// the winning prototype if there is a clusterer (learning or classifying). Writes `out` (and
 /// `encoded` = the clusterer's encoding of the observation) and returns (clipped, resonance).
+#[allow(clippy::too_many_arguments)] // the buffers are the caller's, to avoid allocating per step
 pub(crate) fn to_state(
     spec: &EnvSpec,
     clusterer: Option<&mut (dyn Clusterer + '_)>,
@@ -450,6 +451,9 @@ impl Run {
     }
 }
 
+/// A saved model loaded into fresh components: the agent and the clusterer (if the arm has one).
+pub type LoadedModel = (Box<dyn Agent>, Option<Box<dyn Clusterer>>);
+
 /// Loads a model saved by [`Run::save_model`] into fresh components of arm `arm`.
 ///
 /// # Errors
@@ -460,7 +464,7 @@ pub fn load_model(
     seed: u64,
     dir: &Path,
     spec: &EnvSpec,
-) -> Result<(Box<dyn Agent>, Option<Box<dyn Clusterer>>), RunnerError> {
+) -> Result<LoadedModel, RunnerError> {
     let mut clusterer = factory.clusterer(arm, spec.obs_dim)?;
     let state_dim = clusterer.as_ref().map_or(spec.obs_dim, |c| c.state_dim());
     let mut agent = factory.agent(arm, state_dim, spec.act_dim, &mut stream(seed, "ddpg.init"))?;
