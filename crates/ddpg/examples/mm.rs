@@ -36,7 +36,10 @@ fn t(name: &str, m: usize, n: usize, k: usize, ta: bool, tb: bool) {
     );
 }
 fn cpu_ns() -> u64 {
-    std::fs::read_to_string("/proc/thread-self/schedstat").ok().and_then(|s| s.split_whitespace().next().and_then(|x| x.parse().ok())).unwrap_or(0)
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().and_then(|x| x.parse().ok()))
+        .unwrap_or(0)
 }
 fn main() {
     t("fwd", 600, 64, 300, false, false);

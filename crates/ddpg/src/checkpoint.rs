@@ -140,7 +140,7 @@ impl Ddpg {
     }
 
     /// Writes the online actor and critic to `dir/model.safetensors` (tensors `actor.{i}.weight`
-    /// [out, in] row-major as `torch.nn.Linear` stores them, `actor.{i}.bias` [out], the same for
+    /// `[out, in]` row-major as `torch.nn.Linear` stores them, `actor.{i}.bias` `[out]`, the same for
     /// `critic`) and `dir/model.json` ([`ModelMetadata`]), each atomically, weights first.
     ///
     /// # Errors
@@ -252,7 +252,9 @@ impl Persist for Ddpg {
     }
 
     /// Restores a state written by [`Persist::save_state`] of an agent with the same dimensions,
-    /// hidden sizes, batch size and replay capacity.
+    /// hidden sizes, batch size, replay capacity and noise kind (learning rates, γ, τ and σ may
+    /// differ: the new values apply from then on). After an error the agent may be partly
+    /// overwritten: build a new one.
     fn load_state(&mut self, r: &mut dyn Read) -> Result<(), PersistError> {
         read_header(r, STATE_TAG, STATE_FORMAT_VERSION, "ddpg")?;
         let meta: StateMeta = read_value(r, "ddpg counters")?;

@@ -379,3 +379,30 @@ fn initialisation_follows_ddpg_bounds() {
     assert!(max(ag.critic(), 2) <= 3e-3);
     assert_eq!(ag.critic().sizes(), &[11, 64, 64, 1]);
 }
+
+#[test]
+fn public_types_are_send_and_sync() {
+    fn is<T: Send + Sync>() {}
+    is::<Ddpg>();
+    is::<Mlp>();
+    is::<ddpg::MlpWorkspace>();
+    is::<ddpg::ReplayBuffer>();
+    is::<DdpgError>();
+    is::<ddpg::ParamsError>();
+}
+
+#[test]
+fn policy_batch_equals_greedy_acts() {
+    let mut ag = agent(small(), 3, 2, 8);
+    let states = values(3 * 5, 1);
+    let mut out = vec![0.0; 2 * 5];
+    ag.policy_batch(&states, &mut out).unwrap();
+    let mut rng = stream(0, "x");
+    for b in 0..5 {
+        assert_eq!(
+            ag.act(&states[3 * b..3 * b + 3], Mode::Greedy, &mut rng).unwrap(),
+            &out[2 * b..2 * b + 2]
+        );
+    }
+    assert!(ag.policy_batch(&states[..4], &mut out).is_err());
+}
