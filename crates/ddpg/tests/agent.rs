@@ -399,10 +399,12 @@ fn policy_batch_equals_greedy_acts() {
     ag.policy_batch(&states, &mut out).unwrap();
     let mut rng = stream(0, "x");
     for b in 0..5 {
-        assert_eq!(
-            ag.act(&states[3 * b..3 * b + 3], Mode::Greedy, &mut rng).unwrap(),
-            &out[2 * b..2 * b + 2]
-        );
+        let a = ag.act(&states[3 * b..3 * b + 3], Mode::Greedy, &mut rng).unwrap();
+        // faer sums a matrix-vector product (batch 1) in another order than a matrix product, so
+        // the two agree to rounding, not to the bit.
+        for (x, y) in a.iter().zip(&out[2 * b..2 * b + 2]) {
+            assert!((x - y).abs() <= 1e-6 * (1.0 + y.abs()), "{x} vs {y}");
+        }
     }
     assert!(ag.policy_batch(&states[..4], &mut out).is_err());
 }
