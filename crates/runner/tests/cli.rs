@@ -181,3 +181,49 @@ fn run_stop_resume_eval_render() {
     std::fs::remove_dir_all(&a).unwrap();
     std::fs::remove_dir_all(&b).unwrap();
 }
+
+#[test]
+fn sigterm_leaves_checkpoints_and_resume_matches() {
+    let (a, b) = (tmp("term-a"), tmp("term-b"));
+    let common = ["--seeds", "1", "--steps", "8000", "--jobs", "1", "--quiet"];
+    let whole = bin().arg("run").arg(quick()).args(common).arg("--out").arg(&a).output().unwrap();
+    assert!(whole.status.success(), "{whole:?}");
+    let mut child = bin()
+        .arg("run")
+        .arg(quick())
+        .args(common)
+        .arg("--out")
+        .arg(&b)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let first = b.join("quick-2d/DDPG/seed-0").join(runner::CHECKPOINT);
+    let t0 = std::time::Instant::now();
+    while !first.exists() {
+        assert!(t0.elapsed().as_secs() < 60, "no checkpoint appeared");
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let kill = Command::new("kill").arg("-TERM").arg(child.id().to_string()).status().unwrap();
+    assert!(kill.success());
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "SIGTERM → checkpoint and exit 130");
+    assert!(first.exists() || b.join("quick-2d/DDPG/seed-0/result.json").exists());
+    let resumed =
+        bin().arg("run").arg(quick()).args(common).arg("--out").arg(&b).arg("--resume").output().unwrap();
+    assert!(resumed.status.success(), "{resumed:?}");
+    for arm in ["DDPG", "FARTDDPG", "curiosity-FARTDDPG"] {
+        let (ra, rb) =
+            (a.join("quick-2d").join(arm).join("seed-0"), b.join("quick-2d").join(arm).join("seed-0"));
+        assert_eq!(
+            metrics_without_wall(&ra.join("metrics.csv")),
+            metrics_without_wall(&rb.join("metrics.csv"))
+        );
+        assert_eq!(
+            std::fs::read(ra.join("generalization.csv")).unwrap(),
+            std::fs::read(rb.join("generalization.csv")).unwrap()
+        );
+    }
+    std::fs::remove_dir_all(&a).unwrap();
+    std::fs::remove_dir_all(&b).unwrap();
+}
