@@ -8,8 +8,10 @@
 //! - `learn_resonant_*/N`: `learn` on inputs that lie inside a category's box (β = 1 leaves every
 //!   weight unchanged), no cloning: the steady-state fast path.
 //! - `classify_*/N`: `classify` of seeded uniform inputs.
-//! - `online_pass_*`: one online pass over 100,000 seeded uniform 5-d samples at ρ = 0.9 from an empty
-//!   network; samples/s and the final category count are printed to stderr.
+//! - `online_pass_100k_{uniform,blobs}`: one online pass over 100,000 seeded 5-d samples at ρ = 0.9
+//!   from an empty network: uniform in [0,1]^5 (~29,000 categories) and clustered (30 Gaussian blobs,
+//!   σ = 0.03: ~1,200 categories, the scale of the artlib comparison); samples/s and the final
+//!   category count are printed to stderr.
 #![allow(missing_docs)]
 
 use std::hint::black_box;
@@ -114,37 +116,57 @@ fn bench_float<F: BenchFloat>(c: &mut Criterion) {
         });
     }
 
-    let samples = uniform::<F>(2024, "bench.fuzzy-art.online", 100_000);
-    let mut categories = 0;
+    let sets: [(&str, Vec<F>); 2] = [
+        ("uniform", uniform::<F>(2024, "bench.fuzzy-art.online", 100_000)),
+        ("blobs", blobs::<F>(2024, 100_000, 30, 0.03)),
+    ];
     group.sample_size(10);
-    group.bench_function(BenchmarkId::new("online_pass_100k", name), |b| {
-        b.iter(|| {
-            let mut art = FuzzyArt::new(params::<F>(0.9), D).expect("network");
-            for x in samples.chunks_exact(D) {
-                black_box(art.learn(x).expect("valid input"));
-            }
-            categories = art.n_categories();
-            art
+    for (set, samples) in &sets {
+        group.bench_function(BenchmarkId::new(format!("online_pass_100k_{set}"), name), |b| {
+            b.iter(|| {
+                let mut art = FuzzyArt::new(params::<F>(0.9), D).expect("network");
+                for x in samples.chunks_exact(D) {
+                    black_box(art.learn(x).expect("valid input"));
+                }
+                art
+            });
         });
-    });
+    }
     group.finish();
 
-    // One more timed pass for the summary line.
-    let start = Instant::now();
-    let mut art = FuzzyArt::new(params::<F>(0.9), D).expect("network");
-    for x in samples.chunks_exact(D) {
-        black_box(art.learn(x).expect("valid input"));
+    // One more timed pass per data set for the summary line.
+    for (set, samples) in &sets {
+        let start = Instant::now();
+        let mut art = FuzzyArt::new(params::<F>(0.9), D).expect("network");
+        for x in samples.chunks_exact(D) {
+            black_box(art.learn(x).expect("valid input"));
+        }
+        let secs = start.elapsed().as_secs_f64();
+        eprintln!(
+            "fuzzy_art {name}: online pass over 100,000 {set} samples at rho 0.9: {secs:.3} s, {:.0} samples/s, \
+             {} categories",
+            100_000.0 / secs,
+            art.n_categories(),
+        );
     }
-    let secs = start.elapsed().as_secs_f64();
-    assert_eq!(art.n_categories(), categories);
-    eprintln!(
-        "fuzzy_art {name}: online pass over 100,000 samples at rho 0.9: {:.3} s, {:.0} samples/s, {} categories \
-         ({:.0}x the ~17,000 samples/s of artlib's compiled FuzzyART)",
-        secs,
-        100_000.0 / secs,
-        art.n_categories(),
-        100_000.0 / secs / 17_000.0
-    );
+}
+
+/// Seeded clustered 5-d data: `k` centres uniform in [0.1, 0.9]^5, each sample a random centre plus
+/// Gaussian noise (Box-Muller) of standard deviation `sigma`, clamped to [0, 1]. With k = 30 and
+/// sigma = 0.03, 100,000 samples give ~1,200 categories at rho 0.9.
+fn blobs<F: BenchFloat>(seed: u64, n: usize, k: usize, sigma: f64) -> Vec<F> {
+    let mut rng = stream(seed, "bench.fuzzy-art.blobs");
+    let centres: Vec<f64> = (0..k * D).map(|_| 0.1 + 0.8 * rng.random::<f64>()).collect();
+    let mut out = Vec::with_capacity(n * D);
+    for _ in 0..n {
+        let c = rng.random_range(0..k);
+        for i in 0..D {
+            let (u1, u2): (f64, f64) = (rng.random(), rng.random());
+            let g = (-2.0 * (1.0 - u1).ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
+            out.push(F::of((centres[c * D + i] + sigma * g).clamp(0.0, 1.0)));
+        }
+    }
+    out
 }
 
 fn benches(c: &mut Criterion) {

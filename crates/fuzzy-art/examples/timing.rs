@@ -111,7 +111,47 @@ fn run<T: F>() {
     );
 }
 
+/// Seeded clustered 5-d data: `k` centres uniform in [0.1, 0.9]^5, each sample a centre plus
+/// Gaussian noise of standard deviation `sigma`, clamped to [0, 1].
+fn blobs(seed: u64, n: usize, k: usize, sigma: f64) -> Vec<f64> {
+    let mut rng = stream(seed, "bench.fuzzy-art.blobs");
+    let centres: Vec<f64> = (0..k * D).map(|_| 0.1 + 0.8 * rng.random::<f64>()).collect();
+    let mut out = Vec::with_capacity(n * D);
+    for _ in 0..n {
+        let c = rng.random_range(0..k);
+        for i in 0..D {
+            let (u1, u2): (f64, f64) = (rng.random(), rng.random());
+            let g = (-2.0 * (1.0 - u1).ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
+            out.push((centres[c * D + i] + sigma * g).clamp(0.0, 1.0));
+        }
+    }
+    out
+}
+
 fn main() {
+    if let Ok(spec) = std::env::var("BLOBS") {
+        let v: Vec<f64> = spec.split(',').map(|s| s.parse().unwrap()).collect();
+        let data = blobs(2024, 100_000, v[0] as usize, v[1]);
+        let mut art = FuzzyArt::new(FuzzyArtParams::<f64>::default().check().unwrap(), D).unwrap();
+        let t = Instant::now();
+        art.fit(&data, 1).unwrap();
+        let s = t.elapsed().as_secs_f64();
+        println!(
+            "blobs k={} sigma={}: {} categories, {:.0} samples/s (f64)",
+            v[0],
+            v[1],
+            art.n_categories(),
+            1e5 / s
+        );
+        if let Ok(path) = std::env::var("BLOBS_OUT") {
+            let text: String = data
+                .chunks_exact(D)
+                .map(|r| r.iter().map(|v| format!("{v:?}")).collect::<Vec<_>>().join(",") + "\n")
+                .collect();
+            std::fs::write(path, text).unwrap();
+        }
+        return;
+    }
     run::<f32>();
     run::<f64>();
 }

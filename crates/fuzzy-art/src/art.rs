@@ -45,8 +45,8 @@ pub struct FuzzyArt<F: Float> {
     cap: usize,
     /// Weight i of category j at `w[i * cap + j]`, i < 2d.
     w: Vec<F>,
-    /// |w_j| (sum in index order), NaN for unused slots so they never win.
-    norms: Vec<F>,
+    /// α + |w_j| (the choice denominator, |w_j| summed in index order), NaN for unused slots.
+    dens: Vec<F>,
     /// Smallest numerator with fl(num / d) ≥ ρ: `num >= theta` is exactly the match test.
     theta: F,
     dim: F,
@@ -72,7 +72,7 @@ impl<F: Float> FuzzyArt<F> {
             n: 0,
             cap: 0,
             w: Vec::new(),
-            norms: Vec::new(),
+            dens: Vec::new(),
             dim,
             arch: Arch::new(),
         })
@@ -253,7 +253,7 @@ impl<F: Float> FuzzyArt<F> {
     }
 
     fn scan(&self, x: &[F]) -> Scan {
-        F::scan(self.arch, x, &self.w, self.cap, &self.norms, self.n, self.params.choice(), self.theta)
+        F::scan(self.arch, x, &self.w, self.cap, &self.dens, self.n, self.theta)
     }
 
     /// M_j = |I ∧ w_j| / d, the sum in index order.
@@ -290,7 +290,7 @@ impl<F: Float> FuzzyArt<F> {
         for (i, &v) in x.iter().enumerate() {
             step(&mut self.w[(d + i) * cap + j], F::ONE - v);
         }
-        self.norms[j] = norm;
+        self.dens[j] = self.params.choice() + norm;
         num / self.dim
     }
 
@@ -311,7 +311,7 @@ impl<F: Float> FuzzyArt<F> {
             self.w[(d + i) * cap + j] = c;
             norm += c;
         }
-        self.norms[j] = norm;
+        self.dens[j] = self.params.choice() + norm;
         self.n += 1;
         FuzzyResonance { category: j, match_value: F::ONE, created: true, resonant: true }
     }
@@ -326,7 +326,7 @@ impl<F: Float> FuzzyArt<F> {
                 .copy_from_slice(&self.w[i * self.cap..i * self.cap + self.n]);
         }
         self.w = w;
-        self.norms.resize(new_cap, F::parse_decimal("NaN"));
+        self.dens.resize(new_cap, F::parse_decimal("NaN"));
         self.cap = new_cap;
     }
 
@@ -345,7 +345,7 @@ impl<F: Float> FuzzyArt<F> {
         }
         art.cap = cap;
         art.w = vec![F::ZERO; two_d * cap];
-        art.norms = vec![F::parse_decimal("NaN"); cap];
+        art.dens = vec![F::parse_decimal("NaN"); cap];
         for (j, p) in prototypes.enumerate() {
             if p.len() != two_d {
                 return Err(FuzzyArtError::Model {
@@ -362,7 +362,7 @@ impl<F: Float> FuzzyArt<F> {
                 art.w[i * cap + j] = v;
                 norm += v;
             }
-            art.norms[j] = norm;
+            art.dens[j] = art.params.choice() + norm;
         }
         art.n = n;
         Ok(art)

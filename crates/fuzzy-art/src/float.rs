@@ -70,18 +70,10 @@ pub(crate) mod private {
         /// Deserialises through the right `deserialize_f32`/`deserialize_f64` entry point.
         fn deserialize_exact<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error>;
         /// One pass over `n` categories: numerators |I ∧ w_j| (sums in index order), choice
-        /// T_j = num / (alpha + norm_j), vigilance `num >= theta`; see [`crate::FuzzyArt`].
+        /// T_j = num / den_j (den_j = α + |w_j|), vigilance `num >= theta`; see [`crate::FuzzyArt`].
         #[allow(clippy::too_many_arguments)]
-        fn scan(
-            arch: Arch,
-            x: &[Self],
-            w: &[Self],
-            cap: usize,
-            norms: &[Self],
-            n: usize,
-            alpha: Self,
-            theta: Self,
-        ) -> Scan;
+        fn scan(arch: Arch, x: &[Self], w: &[Self], cap: usize, dens: &[Self], n: usize, theta: Self)
+        -> Scan;
     }
 }
 
@@ -95,9 +87,8 @@ struct ScanOp<'a, T> {
     x: &'a [T],
     w: &'a [T],
     cap: usize,
-    norms: &'a [T],
+    dens: &'a [T],
     n: usize,
-    alpha: T,
     theta: T,
 }
 
@@ -106,8 +97,12 @@ const IOTA32: [u32; 16] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15]
 const IOTA64: [u64; 16] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15];
 
 /// The largest `t` over lanes, ties to the lowest index; `None` when every `t` is `none`.
-fn reduce_lanes<T: PartialOrd + Copy>(t: &[T], idx: &[usize], none: T) -> Option<usize> {
-    let mut best: Option<(T, usize)> = None;
+fn reduce_lanes<T: PartialOrd + Copy, U: Copy + Ord + TryInto<usize>>(
+    t: &[T],
+    idx: &[U],
+    none: T,
+) -> Option<usize> {
+    let mut best: Option<(T, U)> = None;
     for (&tv, &iv) in t.iter().zip(idx) {
         if tv.partial_cmp(&none) != Some(std::cmp::Ordering::Greater) {
             continue;
@@ -117,14 +112,14 @@ fn reduce_lanes<T: PartialOrd + Copy>(t: &[T], idx: &[usize], none: T) -> Option
             _ => Some((tv, iv)),
         };
     }
-    best.map(|(_, i)| i)
+    best.and_then(|(_, i)| i.try_into().ok())
 }
 
 macro_rules! impl_float {
     (
         $t:ty, $u:ty, $iota:ident, $vec:ident, $uvec:ident, $deser:ident,
         $splat:ident, $min:ident, $add:ident, $div:ident, $mul:ident, $ge:ident, $gt:ident,
-        $select:ident, $and_m:ident, $or_m:ident, $reduce_max:ident, $as_simd:ident, $as_mut_simd:ident,
+        $select:ident, $max:ident, $or_m:ident, $reduce_max:ident, $as_simd:ident, $as_mut_simd:ident,
         $splat_u:ident, $add_u:ident, $select_u:ident, $as_simd_u:ident, $as_mut_simd_u:ident
     ) => {
         impl WithSimd for ScanOp<'_, $t> {
@@ -143,7 +138,6 @@ macro_rules! impl_float {
                 let zero = simd.$splat(0.0);
                 let one = simd.$splat(1.0);
                 let none = simd.$splat(-1.0);
-                let alpha = simd.$splat(self.alpha);
                 let theta = simd.$splat(self.theta);
                 let iota = S::$as_simd_u(&$iota[..lanes]).0[0];
                 // Per-lane trackers (T and index of the best, and of the best passing vigilance;
@@ -169,17 +163,16 @@ macro_rules! impl_float {
                                 acc[b] = simd.$add(acc[b], simd.$min(xv, row[b]));
                             }
                         }
-                        let norms = S::$as_simd(&self.norms[k * lanes..(k + $nb) * lanes]).0;
+                        let den = S::$as_simd(&self.dens[k * lanes..(k + $nb) * lanes]).0;
                         // Exact filter: T = fl(num / den) > b needs num > b·den (real), and then
                         // fl(b·den) <= num (rounding is monotonic and num is a float). So a lane
                         // with num < fl(b·den) cannot beat the current maximum b.
-                        let mut den = [zero; $nb];
+                        // For the resonant maximum num >= theta is needed too: num >= max(theta,
+                        // fl(r·den)). An unused (NaN) slot may pass; that only costs an exact look.
                         let mut any = simd.$gt(zero, one);
                         for b in 0..$nb {
-                            den[b] = simd.$add(alpha, norms[b]);
                             let beats_best = simd.$ge(acc[b], simd.$mul(best_v, den[b]));
-                            let beats_res = simd
-                                .$and_m(simd.$ge(acc[b], theta), simd.$ge(acc[b], simd.$mul(res_v, den[b])));
+                            let beats_res = simd.$ge(acc[b], simd.$max(theta, simd.$mul(res_v, den[b])));
                             any = simd.$or_m(any, simd.$or_m(beats_best, beats_res));
                         }
                         if simd.$reduce_max(simd.$select(any, one, zero)) > 0.0 {
@@ -222,8 +215,6 @@ macro_rules! impl_float {
                 S::$as_mut_simd_u(&mut bi[..lanes]).0[0] = best_iv;
                 S::$as_mut_simd(&mut rt[..lanes]).0[0] = res_tv;
                 S::$as_mut_simd_u(&mut ri[..lanes]).0[0] = res_iv;
-                let bi = bi.map(|v| v as usize);
-                let ri = ri.map(|v| v as usize);
                 Scan {
                     best: reduce_lanes(&bt[..lanes], &bi[..lanes], -1.0).unwrap_or(0),
                     resonant: reduce_lanes(&rt[..lanes], &ri[..lanes], -1.0),
@@ -272,12 +263,11 @@ macro_rules! impl_float {
                 x: &[Self],
                 w: &[Self],
                 cap: usize,
-                norms: &[Self],
+                dens: &[Self],
                 n: usize,
-                alpha: Self,
                 theta: Self,
             ) -> Scan {
-                arch.dispatch(ScanOp { x, w, cap, norms, n, alpha, theta })
+                arch.dispatch(ScanOp { x, w, cap, dens, n, theta })
             }
         }
     };
@@ -298,7 +288,7 @@ impl_float!(
     greater_than_or_equal_f32s,
     greater_than_f32s,
     select_f32s,
-    and_m32s,
+    max_f32s,
     or_m32s,
     reduce_max_f32s,
     as_simd_f32s,
@@ -324,7 +314,7 @@ impl_float!(
     greater_than_or_equal_f64s,
     greater_than_f64s,
     select_f64s,
-    and_m64s,
+    max_f64s,
     or_m64s,
     reduce_max_f64s,
     as_simd_f64s,
