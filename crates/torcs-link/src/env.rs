@@ -35,7 +35,8 @@ enum Link {
 ///
 /// Observation (29) and action (3) as in [`crate::episode`]; reward eq. 15; terminated with −1 on
 /// collision, leaving the track, turning around or getting stuck; truncated at `max_steps` or
-/// `***shutdown***`. The reset seed is ignored: neither TORCS nor SCR can be seeded.
+/// `***shutdown***`. `reset(Some(seed))` seeds the start jitter of an in-process simulator's next
+/// race; with a real server the seed is ignored (SCR cannot seed TORCS).
 #[derive(Debug)]
 pub struct TorcsEnv {
     cfg: TorcsConfig,
@@ -284,8 +285,11 @@ impl Env for TorcsEnv {
         &self.spec
     }
 
-    fn reset(&mut self, _seed: Option<u64>) -> Result<Vec<Real>, EnvError> {
+    fn reset(&mut self, seed: Option<u64>) -> Result<Vec<Real>, EnvError> {
         self.running = false;
+        if let (Some(seed), Some(sim)) = (seed, &self.sim) {
+            sim.control().seed_next_race(seed);
+        }
         self.last_end = None;
         match self.start_race() {
             Ok(obs) => {
@@ -317,7 +321,8 @@ impl Env for TorcsEnv {
 }
 
 impl Persist for TorcsEnv {
-    /// Between episodes: the episode and relaunch counters (they decide when to relaunch).
+    /// Between episodes: the episode and relaunch counters (they decide when to relaunch) and the
+    /// in-process simulator's race counter (it decides the next start jitter).
     /// Mid-episode: [`PersistError::NotResumable`] (a live race cannot be captured).
     fn save_state(&self, w: &mut dyn Write) -> Result<(), PersistError> {
         if self.running {
@@ -326,6 +331,7 @@ impl Persist for TorcsEnv {
         rl_core::persist::write_header(w, STATE_TAG, STATE_VERSION)?;
         rl_core::persist::write_u64(w, self.episodes)?;
         rl_core::persist::write_u64(w, u64::from(self.since_launch))?;
+        rl_core::persist::write_u64(w, self.sim.as_ref().map_or(0, |s| s.control().races()))?;
         Ok(())
     }
 
@@ -333,6 +339,10 @@ impl Persist for TorcsEnv {
         rl_core::persist::read_header(r, STATE_TAG, STATE_VERSION, "TorcsEnv")?;
         let episodes = rl_core::persist::read_u64(r)?;
         let since = rl_core::persist::read_u64(r)?;
+        let races = rl_core::persist::read_u64(r)?;
+        if let Some(sim) = &self.sim {
+            sim.control().set_races(races);
+        }
         self.episodes = episodes;
         self.since_launch = u32::try_from(since).map_err(|_| PersistError::Format {
             what: "TorcsEnv",

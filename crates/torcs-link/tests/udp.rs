@@ -319,3 +319,31 @@ fn timed_mode_consumes_late_replies_fifo_one_per_step() {
     let stats = sim.stop().unwrap();
     assert!(stats.reused_controls >= 2, "{stats:?}");
 }
+
+#[test]
+fn reset_seed_and_resume_reproduce_the_start_jitter() {
+    let cfg = || quick().max_steps(3);
+    let episode = |env: &mut TorcsEnv, seed: Option<u64>| {
+        let obs = env.reset(seed).unwrap();
+        for _ in 0..3 {
+            env.step(&[0.0, 0.0, -1.0]).unwrap();
+        }
+        obs
+    };
+    // The same reset seed gives the same start whatever the simulator's own seed.
+    let mut a = sim_env(SimConfig { seed: 1, ..SimConfig::default() }, cfg());
+    let mut b = sim_env(SimConfig { seed: 2, ..SimConfig::default() }, cfg());
+    assert_eq!(episode(&mut a, Some(42)), episode(&mut b, Some(42)));
+    assert_ne!(episode(&mut a, None), episode(&mut b, None), "different simulator seeds jitter differently");
+    // Uninterrupted: three episodes; resumed: one, checkpoint, a new env continues with two.
+    let mut full = sim_env(SimConfig::default(), cfg());
+    let starts: Vec<_> = (0..3).map(|_| episode(&mut full, None)).collect();
+    let mut first = sim_env(SimConfig::default(), cfg());
+    assert_eq!(episode(&mut first, None), starts[0]);
+    let mut ckpt = Vec::new();
+    first.save_state(&mut ckpt).unwrap();
+    let mut resumed = sim_env(SimConfig::default(), cfg());
+    resumed.load_state(&mut ckpt.as_slice()).unwrap();
+    assert_eq!(episode(&mut resumed, None), starts[1]);
+    assert_eq!(episode(&mut resumed, None), starts[2]);
+}

@@ -1,8 +1,7 @@
 //! `scr-sim`: the loopback SCR simulator as a program (a test peer, not TORCS).
 use std::net::{SocketAddr, UdpSocket};
-use std::sync::atomic::AtomicBool;
 
-use torcs_link::sim::{OnMeta, OnShutdown, SimConfig, SimMode, TrackShape, serve};
+use torcs_link::sim::{OnMeta, OnShutdown, SimConfig, SimControl, SimMode, TrackShape, serve};
 
 const USAGE: &str =
     "usage: scr-sim [--host 127.0.0.1] [--port 3001] [--track alpine-like|ruudskogen-like|oval]
@@ -78,8 +77,8 @@ fn main() {
         }
     };
     eprintln!("scr-sim (test peer, not TORCS): {} on {addr}, {:?} mode", cfg.track.name(), cfg.mode);
-    let stop = AtomicBool::new(false);
-    match serve(&cfg, &socket, &stop) {
+    let control = SimControl::new();
+    match serve(&cfg, &socket, &control) {
         Ok(stats) => eprintln!("scr-sim: done: {stats:?}"),
         Err(e) => {
             eprintln!("scr-sim: {e}");

@@ -9,7 +9,7 @@ mod track;
 
 use std::net::{SocketAddr, UdpSocket};
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::thread::JoinHandle;
 use std::time::Duration;
 
@@ -144,11 +144,53 @@ pub struct SimStats {
     pub restarts: u64,
 }
 
+/// Shared control of a running simulator: the stop flag, the race counter (which, with the
+/// config's seed, decides each race's start jitter) and a one-shot seed for the next race.
+#[derive(Debug, Default)]
+pub struct SimControl {
+    stop: AtomicBool,
+    races: AtomicU64,
+    next_seed: AtomicU64,
+    has_next_seed: AtomicBool,
+}
+
+impl SimControl {
+    /// A control with no stop request, at race 0.
+    pub fn new() -> Self {
+        Self::default()
+    }
+    /// Asks the simulator to stop.
+    pub fn request_stop(&self) {
+        self.stop.store(true, Ordering::Relaxed);
+    }
+    /// Races started so far.
+    pub fn races(&self) -> u64 {
+        self.races.load(Ordering::Relaxed)
+    }
+    /// Sets the race counter (restoring a checkpoint).
+    pub fn set_races(&self, n: u64) {
+        self.races.store(n, Ordering::Relaxed);
+    }
+    /// Makes the next race draw its start jitter from `seed` instead of (config seed, race index).
+    pub fn seed_next_race(&self, seed: u64) {
+        self.next_seed.store(seed, Ordering::Relaxed);
+        self.has_next_seed.store(true, Ordering::Release);
+    }
+    fn race_rng(&self, cfg_seed: u64) -> rl_core::rng::RlRng {
+        let index = self.races.fetch_add(1, Ordering::Relaxed);
+        if self.has_next_seed.swap(false, Ordering::Acquire) {
+            rl_core::rng::stream(self.next_seed.load(Ordering::Relaxed), "scr-sim.start")
+        } else {
+            rl_core::rng::stream(rl_core::rng::splitmix64(cfg_seed) ^ index, "scr-sim.start")
+        }
+    }
+}
+
 /// A simulator running on its own thread; stopped (and joined) on drop.
 #[derive(Debug)]
 pub struct SimHandle {
     addr: SocketAddr,
-    stop: Arc<AtomicBool>,
+    control: Arc<SimControl>,
     thread: Option<JoinHandle<Result<SimStats, TorcsError>>>,
 }
 
@@ -161,13 +203,13 @@ impl SimHandle {
         cfg.check().map_err(|e| TorcsError::Sim(e.to_string()))?;
         let socket = UdpSocket::bind(bind).map_err(|e| TorcsError::io(format!("binding {bind}"), e))?;
         let addr = socket.local_addr().map_err(|e| TorcsError::io("local_addr", e))?;
-        let stop = Arc::new(AtomicBool::new(false));
-        let flag = Arc::clone(&stop);
+        let control = Arc::new(SimControl::new());
+        let shared = Arc::clone(&control);
         let thread = std::thread::Builder::new()
             .name(format!("scr-sim:{}", addr.port()))
-            .spawn(move || serve(&cfg, &socket, &flag))
+            .spawn(move || serve(&cfg, &socket, &shared))
             .map_err(|e| TorcsError::io("spawning the simulator thread", e))?;
-        Ok(Self { addr, stop, thread: Some(thread) })
+        Ok(Self { addr, control, thread: Some(thread) })
     }
 
     /// The address it serves on.
@@ -185,12 +227,17 @@ impl SimHandle {
         self.thread.as_ref().is_none_or(|t| t.is_finished())
     }
 
+    /// Its shared control (race counter, seed of the next race).
+    pub fn control(&self) -> &SimControl {
+        &self.control
+    }
+
     /// Stops the simulator and returns its counters.
     ///
     /// # Errors
     /// The serving thread's socket error, if it had one.
     pub fn stop(mut self) -> Result<SimStats, TorcsError> {
-        self.stop.store(true, Ordering::Relaxed);
+        self.control.request_stop();
         match self.thread.take().map(JoinHandle::join) {
             Some(Ok(r)) => r,
             Some(Err(_)) => Err(TorcsError::Sim("simulator thread panicked".into())),
@@ -201,7 +248,7 @@ impl SimHandle {
 
 impl Drop for SimHandle {
     fn drop(&mut self) {
-        self.stop.store(true, Ordering::Relaxed);
+        self.control.request_stop();
         if let Some(t) = self.thread.take() {
             let _ = t.join();
         }
@@ -255,13 +302,14 @@ fn recv(
     }
 }
 
-/// Runs the simulator on `socket` until `stop` is set (or an exit condition of the config).
+/// Runs the simulator on `socket` until `control` asks it to stop (or an exit condition of the
+/// config). Race k's start jitter comes from `stream(splitmix64(seed) ^ k, "scr-sim.start")`, or
+/// from a seed given with [`SimControl::seed_next_race`].
 ///
 /// # Errors
 /// Socket errors.
-pub fn serve(cfg: &SimConfig, socket: &UdpSocket, stop: &AtomicBool) -> Result<SimStats, TorcsError> {
+pub fn serve(cfg: &SimConfig, socket: &UdpSocket, control: &SimControl) -> Result<SimStats, TorcsError> {
     let track = Track::new(cfg.track);
-    let mut rng = rl_core::rng::stream(cfg.seed, "scr-sim.start");
     let mut stats = SimStats::default();
     let mut buf = vec![0u8; 65_536];
     let mut out = Vec::with_capacity(1024);
@@ -274,7 +322,8 @@ pub fn serve(cfg: &SimConfig, socket: &UdpSocket, stop: &AtomicBool) -> Result<S
     let mut race_step = 0u64;
     let window = Duration::from_millis(cfg.reply_window_ms);
 
-    let new_race = |rng: &mut rl_core::rng::RlRng| {
+    let new_race = || {
+        let mut rng = control.race_rng(cfg.seed);
         let j = f64::from(cfg.start_jitter);
         let h = f64::from(cfg.start_heading_jitter);
         let lateral = if j > 0.0 { rng.random_range(-j..=j) } else { 0.0 } * track.half_width();
@@ -282,7 +331,7 @@ pub fn serve(cfg: &SimConfig, socket: &UdpSocket, stop: &AtomicBool) -> Result<S
         Car::new(&track, lateral, yaw)
     };
 
-    while !stop.load(Ordering::Relaxed) {
+    while !control.stop.load(Ordering::Relaxed) {
         match phase {
             Phase::Silent => std::thread::sleep(POLL),
             Phase::Waiting => {
@@ -292,7 +341,7 @@ pub fn serve(cfg: &SimConfig, socket: &UdpSocket, stop: &AtomicBool) -> Result<S
                     peer = Some(from);
                     send(socket, IDENTIFIED, from)?;
                     stats.races += 1;
-                    car = new_race(&mut rng);
+                    car = new_race();
                     controls = Action::default();
                     race_step = 0;
                     out.clear();
@@ -323,7 +372,7 @@ pub fn serve(cfg: &SimConfig, socket: &UdpSocket, stop: &AtomicBool) -> Result<S
                             peer = Some(from);
                             send(socket, IDENTIFIED, from)?;
                             stats.races += 1;
-                            car = new_race(&mut rng);
+                            car = new_race();
                             controls = Action::default();
                             race_step = 0;
                             out.clear();
