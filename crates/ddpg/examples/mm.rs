@@ -1,7 +1,18 @@
+//! faer `matmul` at the layer shapes of the DDPG benches (forward, weight gradient, input gradient),
+//! timed by on-CPU time (`/proc/thread-self/schedstat`) so other load on the machine counts less.
 #![allow(clippy::print_stdout, missing_docs)]
+
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
-use std::time::Instant;
+
+fn cpu_ns() -> u64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().and_then(|x| x.parse().ok()))
+        .unwrap_or(0)
+}
+
+/// Times `dst (m × n) += op(A) op(B)` with inner dimension k; `ta`/`tb` view A/B transposed.
 fn t(name: &str, m: usize, n: usize, k: usize, ta: bool, tb: bool) {
     let a = vec![0.5f32; m * k];
     let b = vec![0.25f32; k * n];
@@ -23,24 +34,16 @@ fn t(name: &str, m: usize, n: usize, k: usize, ta: bool, tb: bool) {
     for _ in 0..10 {
         run(&mut c);
     }
-    let t0 = Instant::now();
+    let c0 = cpu_ns();
     for _ in 0..reps {
         run(&mut c);
         std::hint::black_box(&mut c);
     }
-    let dt = t0.elapsed().as_secs_f64() / reps as f64;
-    println!(
-        "{name} {m}x{n}x{k} ta={ta} tb={tb}: {:.2} us, {:.1} GFLOP/s",
-        dt * 1e6,
-        2.0 * (m * n * k) as f64 / dt / 1e9
-    );
+    let dt = (cpu_ns() - c0) as f64 * 1e-9 / reps as f64;
+    let gflops = 2.0 * (m * n * k) as f64 / dt / 1e9;
+    println!("{name:6} {m}x{n}x{k} ta={ta} tb={tb}: {:.2} us, {gflops:.1} GFLOP/s", dt * 1e6);
 }
-fn cpu_ns() -> u64 {
-    std::fs::read_to_string("/proc/thread-self/schedstat")
-        .ok()
-        .and_then(|s| s.split_whitespace().next().and_then(|x| x.parse().ok()))
-        .unwrap_or(0)
-}
+
 fn main() {
     t("fwd", 600, 64, 300, false, false);
     t("dW", 600, 300, 64, false, true);

@@ -54,6 +54,9 @@ fn main() {
         let dt = t.elapsed().as_secs_f64() / n as f64;
         let cpu = (cpu_ns() - c0) as f64 / n as f64 / 1e3;
         println!("update s{s} a{a} {h:?}: wall {:.1} us, on-CPU {cpu:.1} us", dt * 1e6);
+        if std::env::args().nth(2).is_some() {
+            continue;
+        }
         let st = vec![0.3f32; s];
         let mut out = vec![0.0; a];
         let t = Instant::now();
