@@ -150,3 +150,25 @@ fn kill_and_resume_equals_uninterrupted() {
     std::fs::remove_dir_all(&a).unwrap();
     std::fs::remove_dir_all(&b).unwrap();
 }
+
+#[test]
+fn ablation_without_ddpg_arm_compares_pairwise() {
+    let out = tmp("ablation");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/ablation-vigilance.toml");
+    let mut exp =
+        config::load(&path, &Overrides { seeds: Some(2), steps: Some(200), out: Some(out.clone()) }).unwrap();
+    exp.arms.truncate(4); // rho 0.5 and 0.7, with and without curiosity
+    exp.eval.episodes = 1;
+    exp.eval.generalization_episodes = 1;
+    exp.agent.warmup_steps = 50;
+    exp.agent.replay_capacity = 200;
+    run(&exp, false, None);
+    let (report, _) = write_report(&exp, &Built::new(&exp).unwrap()).unwrap();
+    assert_eq!(report.reference, None);
+    // 4 arms → 6 pairs × (final, best).
+    assert_eq!(report.pairwise.len(), 12);
+    let md = std::fs::read_to_string(out.join("ablation-vigilance/report.md")).unwrap();
+    assert!(md.contains("Pairwise Welch"), "{md}");
+    assert!(md.contains("| FARTDDPG-rho0.5 | curiosity-FARTDDPG-rho0.5 | final |"), "{md}");
+    std::fs::remove_dir_all(&out).unwrap();
+}

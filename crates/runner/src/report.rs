@@ -379,6 +379,15 @@ pub fn markdown(r: &Report, exp: &Experiment) -> String {
             );
         }
     }
+    if let Some((b, per)) = &r.baseline {
+        let _ = writeln!(
+            s,
+            "| {b} (baseline, scripted) | — | — | {} (mean over layouts) | {} | {} | | |",
+            f2(mean(per)),
+            f2(per.iter().copied().fold(f64::INFINITY, f64::min)),
+            f2(per.iter().copied().fold(f64::NEG_INFINITY, f64::max))
+        );
+    }
     let _ = writeln!(s);
     if !r.pairwise.is_empty() {
         let _ = writeln!(
