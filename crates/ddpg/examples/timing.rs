@@ -53,7 +53,23 @@ fn main() {
         }
         let dt = t.elapsed().as_secs_f64() / n as f64;
         let cpu = (cpu_ns() - c0) as f64 / n as f64 / 1e3;
-        println!("update s{s} a{a} {h:?}: wall {:.1} us, on-CPU {cpu:.1} us", dt * 1e6);
+        // Each call timed on its own: the minimum and the 10th percentile show the quiet moments
+        // of a machine shared with other jobs.
+        let mut each: Vec<f64> = (0..n)
+            .map(|_| {
+                let t = Instant::now();
+                agent.update(&mut rng).unwrap();
+                t.elapsed().as_secs_f64() * 1e6
+            })
+            .collect();
+        each.sort_by(f64::total_cmp);
+        println!(
+            "update s{s} a{a} {h:?}: wall mean {:.1} us, on-CPU mean {cpu:.1} us, per call min {:.1} / p10 {:.1} / median {:.1} us",
+            dt * 1e6,
+            each[0],
+            each[n / 10],
+            each[n / 2]
+        );
         if std::env::args().nth(2).is_some() {
             continue;
         }

@@ -132,20 +132,24 @@ pub(crate) fn transpose(src: &[f32], rows: usize, cols: usize, dst: &mut [f32]) 
 }
 
 simd_fn! {
-    /// Fills every column of `z` (rows × batch) with `bias`.
-    pub(crate) fn fill_bias(z: &mut [f32], bias: &[f32]) {
+    /// Adds `bias` to every column of `z` (rows × batch).
+    pub(crate) fn add_bias(z: &mut [f32], bias: &[f32]) {
         for col in z.chunks_exact_mut(bias.len()) {
-            col.copy_from_slice(bias);
+            for (v, &b) in col.iter_mut().zip(bias) {
+                *v += b;
+            }
         }
     }
 }
 
 simd_fn! {
-    /// ReLU in place; NaN passes through (so it is caught downstream, not hidden).
-    pub(crate) fn relu(z: &mut [f32]) {
-        for v in z {
-            if *v < 0.0 {
-                *v = 0.0;
+    /// Adds `bias` to every column of `z`, then ReLU in place; NaN passes through (so it is caught
+    /// downstream, not hidden).
+    pub(crate) fn add_bias_relu(z: &mut [f32], bias: &[f32]) {
+        for col in z.chunks_exact_mut(bias.len()) {
+            for (v, &b) in col.iter_mut().zip(bias) {
+                let x = *v + b;
+                *v = if x < 0.0 { 0.0 } else { x };
             }
         }
     }

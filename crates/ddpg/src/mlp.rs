@@ -184,20 +184,23 @@ impl Mlp {
             let x = &lo[l][..inp * batch];
             let z = &mut hi[0][..out * batch];
             let w = &self.params[self.weight_range(l)];
-            kernels::fill_bias(z, &self.params[self.bias_range(l)]);
             if out <= THIN_OUTPUTS {
                 let wt = &mut ws.wt[..inp * out];
                 kernels::transpose(w, out, inp, wt);
-                kernels::dots(wt, inp, out, x, batch, z, true);
+                kernels::dots(wt, inp, out, x, batch, z, false);
             } else {
                 let wm = MatRef::from_column_major_slice(w, out, inp);
                 let xm = MatRef::from_column_major_slice(x, inp, batch);
-                gemm(z, out, batch, Accum::Add, wm, xm);
+                gemm(z, out, batch, Accum::Replace, wm, xm);
             }
+            let bias = &self.params[self.bias_range(l)];
             match self.activations[l] {
-                Activation::Relu => kernels::relu(z),
-                Activation::Tanh => z.iter_mut().for_each(|v| *v = v.tanh()),
-                Activation::Linear => {}
+                Activation::Relu => kernels::add_bias_relu(z, bias),
+                Activation::Tanh => {
+                    kernels::add_bias(z, bias);
+                    z.iter_mut().for_each(|v| *v = v.tanh());
+                }
+                Activation::Linear => kernels::add_bias(z, bias),
             }
         }
     }
