@@ -96,25 +96,6 @@ struct ScanOp<'a, T> {
 const IOTA32: [u32; 16] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15];
 const IOTA64: [u64; 16] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15];
 
-/// The largest `t` over lanes, ties to the lowest index; `None` when every `t` is `none`.
-fn reduce_lanes<T: PartialOrd + Copy, U: Copy + Ord + TryInto<usize>>(
-    t: &[T],
-    idx: &[U],
-    none: T,
-) -> Option<usize> {
-    let mut best: Option<(T, U)> = None;
-    for (&tv, &iv) in t.iter().zip(idx) {
-        if tv.partial_cmp(&none) != Some(std::cmp::Ordering::Greater) {
-            continue;
-        }
-        best = match best {
-            Some((bt, bi)) if bt > tv || (bt == tv && bi < iv) => Some((bt, bi)),
-            _ => Some((tv, iv)),
-        };
-    }
-    best.and_then(|(_, i)| i.try_into().ok())
-}
-
 macro_rules! impl_float {
     (
         $t:ty, $u:ty, $iota:ident, $vec:ident, $uvec:ident, $deser:ident,
@@ -215,10 +196,15 @@ macro_rules! impl_float {
                 S::$as_mut_simd_u(&mut bi[..lanes]).0[0] = best_iv;
                 S::$as_mut_simd(&mut rt[..lanes]).0[0] = res_tv;
                 S::$as_mut_simd_u(&mut ri[..lanes]).0[0] = res_iv;
-                Scan {
-                    best: reduce_lanes(&bt[..lanes], &bi[..lanes], -1.0).unwrap_or(0),
-                    resonant: reduce_lanes(&rt[..lanes], &ri[..lanes], -1.0),
+                // The maxima are already splatted in best_v / res_v; the winner is the lowest
+                // index among the lanes holding the maximum (branch-free).
+                let (bm, rm) = (simd.$reduce_max(best_tv), simd.$reduce_max(res_tv));
+                let (mut best, mut res) = (usize::MAX, usize::MAX);
+                for l in 0..lanes {
+                    best = best.min(if bt[l] == bm { bi[l] as usize } else { usize::MAX });
+                    res = res.min(if rt[l] == rm { ri[l] as usize } else { usize::MAX });
                 }
+                Scan { best: if best == usize::MAX { 0 } else { best }, resonant: (rm >= 0.0).then_some(res) }
             }
         }
 
