@@ -36,30 +36,62 @@ macro_rules! simd_fn {
     };
 }
 
-/// Lanes of the partial sums of a dot product (two AVX-512 registers).
-const LANES: usize = 32;
+/// Lanes of one partial-sum vector (one AVX-512 register).
+const LANES: usize = 16;
 
-/// Dot product with [`LANES`] partial sums, added up in a fixed order.
+/// Adds `a[k] * b[k]` into `acc[k]` for one block of LANES values.
+#[inline(always)]
+fn mul_acc(acc: &mut [f32; LANES], a: &[f32], b: &[f32]) {
+    for ((s, &x), &y) in acc.iter_mut().zip(&a[..LANES]).zip(&b[..LANES]) {
+        *s += x * y;
+    }
+}
+
+/// Sums the lanes of `acc` pairwise in a fixed order: lane k + 8 into lane k, then [`reduce8`].
+#[inline(always)]
+fn reduce(acc: [f32; LANES]) -> f32 {
+    let mut h = [0.0f32; 8];
+    for k in 0..8 {
+        h[k] = acc[k] + acc[k + 8];
+    }
+    reduce8(h)
+}
+
+/// Lanes k + 4 into k, then k + 2 into k, then lane 0 + lane 1.
+#[inline(always)]
+fn reduce8(mut h: [f32; 8]) -> f32 {
+    for k in 0..4 {
+        h[k] += h[k + 4];
+    }
+    for k in 0..2 {
+        h[k] += h[k + 2];
+    }
+    h[0] + h[1]
+}
+
+/// Dot product with two vectors of partial sums (blocks of 2·LANES alternate between them), added
+/// up in a fixed order.
 #[inline(always)]
 fn dot(a: &[f32], b: &[f32]) -> f32 {
     let n = a.len().min(b.len());
-    let full = n / LANES * LANES;
-    let mut acc = [0.0f32; LANES];
-    for (ca, cb) in a[..full].chunks_exact(LANES).zip(b[..full].chunks_exact(LANES)) {
-        for k in 0..LANES {
-            acc[k] += ca[k] * cb[k];
-        }
+    let (mut acc0, mut acc1) = ([0.0f32; LANES], [0.0f32; LANES]);
+    let full = n / (2 * LANES) * (2 * LANES);
+    let mut i = 0;
+    while i < full {
+        mul_acc(&mut acc0, &a[i..i + LANES], &b[i..i + LANES]);
+        mul_acc(&mut acc1, &a[i + LANES..i + 2 * LANES], &b[i + LANES..i + 2 * LANES]);
+        i += 2 * LANES;
     }
-    let mut half = LANES / 2;
-    while half > 0 {
-        for k in 0..half {
-            acc[k] += acc[k + half];
-        }
-        half /= 2;
+    if i + LANES <= n {
+        mul_acc(&mut acc0, &a[i..i + LANES], &b[i..i + LANES]);
+        i += LANES;
     }
-    let mut s = acc[0];
-    for i in full..n {
-        s += a[i] * b[i];
+    for k in 0..LANES {
+        acc0[k] += acc1[k];
+    }
+    let mut s = reduce(acc0);
+    for j in i..n {
+        s += a[j] * b[j];
     }
     s
 }
@@ -72,18 +104,80 @@ fn axpy_inline(y: &mut [f32], alpha: f32, x: &[f32]) {
     }
 }
 
-simd_fn! {
-    /// `out[j + b r] (+)= Σ_i a[i + j n] · d[i + b n]` for j < r, b < batch: `out = Aᵀ D` with the
-    /// columns of A (n × r) and D (n × batch) contiguous. `accumulate` adds to `out` instead of
-    /// replacing it.
-    pub(crate) fn dots(a: &[f32], n: usize, r: usize, d: &[f32], batch: usize, out: &mut [f32], accumulate: bool) {
-        for b in 0..batch {
-            let col = &d[b * n..(b + 1) * n];
-            for j in 0..r {
-                let v = dot(&a[j * n..(j + 1) * n], col);
-                let o = &mut out[j + b * r];
-                *o = if accumulate { *o + v } else { v };
-            }
+/// AVX2 version of [`dot`] with the same operations in the same order (two 16-lane partial sums,
+/// each as two 8-lane registers; multiply then add; the same pairwise reduction), hence the same bits.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn dot_avx2(a: &[f32], b: &[f32]) -> f32 {
+    use std::arch::x86_64::*;
+    let n = a.len().min(b.len());
+    let (pa, pb) = (a.as_ptr(), b.as_ptr());
+    let full = n / (2 * LANES) * (2 * LANES);
+    let mut i = 0;
+    let mut h = [0.0f32; 8];
+    // SAFETY: every load reads 8 floats starting below n − 7 (loop bounds); `h` holds 8 floats.
+    unsafe {
+        let mul = |k: usize| _mm256_mul_ps(_mm256_loadu_ps(pa.add(k)), _mm256_loadu_ps(pb.add(k)));
+        let (mut a0l, mut a0h) = (_mm256_setzero_ps(), _mm256_setzero_ps());
+        let (mut a1l, mut a1h) = (_mm256_setzero_ps(), _mm256_setzero_ps());
+        while i < full {
+            a0l = _mm256_add_ps(a0l, mul(i));
+            a0h = _mm256_add_ps(a0h, mul(i + 8));
+            a1l = _mm256_add_ps(a1l, mul(i + 16));
+            a1h = _mm256_add_ps(a1h, mul(i + 24));
+            i += 2 * LANES;
+        }
+        if i + LANES <= n {
+            a0l = _mm256_add_ps(a0l, mul(i));
+            a0h = _mm256_add_ps(a0h, mul(i + 8));
+            i += LANES;
+        }
+        // acc0 + acc1 lane-wise, then lane k + 8 into lane k.
+        let lo = _mm256_add_ps(a0l, a1l);
+        let hi = _mm256_add_ps(a0h, a1h);
+        _mm256_storeu_ps(h.as_mut_ptr(), _mm256_add_ps(lo, hi));
+    }
+    let mut s = reduce8(h);
+    for j in i..n {
+        s += a[j] * b[j];
+    }
+    s
+}
+
+/// [`dot`] through AVX2 where the CPU has it (same bits either way).
+#[inline]
+fn dot_dispatch(a: &[f32], b: &[f32]) -> f32 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: AVX2 is present.
+            return unsafe { dot_avx2(a, b) };
+        }
+    }
+    dot(a, b)
+}
+
+/// `out[j + b r] (+)= Σ_i a[i + j n] · d[i + b n]` for j < r, b < batch: `out = Aᵀ D` with the
+/// columns of A (n × r) and D (n × batch) contiguous. `accumulate` adds to `out` instead of
+/// replacing it.
+pub(crate) fn dots(
+    a: &[f32],
+    n: usize,
+    r: usize,
+    d: &[f32],
+    batch: usize,
+    out: &mut [f32],
+    accumulate: bool,
+) {
+    for b in 0..batch {
+        let col = &d[b * n..(b + 1) * n];
+        for j in 0..r {
+            let v = dot_dispatch(&a[j * n..(j + 1) * n], col);
+            let o = &mut out[j + b * r];
+            *o = if accumulate { *o + v } else { v };
         }
     }
 }
@@ -185,25 +279,58 @@ simd_fn! {
     }
 }
 
-simd_fn! {
-    /// True when every value is finite (a NaN or ±inf makes `Σ x·0` NaN).
-    pub(crate) fn all_finite(x: &[f32]) -> bool {
+/// True when every value is finite (a NaN or ±inf makes `Σ x·0` NaN).
+fn all_finite_portable(x: &[f32]) -> bool {
+    let mut s = 0.0f32;
+    for c in x.chunks(LANES) {
         let mut acc = [0.0f32; LANES];
-        let full = x.len() / LANES * LANES;
-        for c in x[..full].chunks_exact(LANES) {
-            for k in 0..LANES {
-                acc[k] += c[k] * 0.0;
-            }
+        for (a, &v) in acc.iter_mut().zip(c) {
+            *a = v * 0.0;
         }
-        let mut s = 0.0f32;
-        for a in acc {
-            s += a;
-        }
-        for &v in &x[full..] {
-            s += v * 0.0;
-        }
-        s == 0.0
+        s += reduce(acc);
     }
+    s == 0.0
+}
+
+/// AVX2 version of [`all_finite_portable`].
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn all_finite_avx2(x: &[f32]) -> bool {
+    use std::arch::x86_64::*;
+    let full = x.len() / 32 * 32;
+    let p = x.as_ptr();
+    let mut h = [0.0f32; 8];
+    // SAFETY: every load reads 8 floats below `full` ≤ len; `h` holds 8 floats.
+    unsafe {
+        let zero = _mm256_setzero_ps();
+        let z = |k: usize| _mm256_mul_ps(_mm256_loadu_ps(p.add(k)), zero);
+        let (mut a0, mut a1, mut a2, mut a3) = (zero, zero, zero, zero);
+        let mut i = 0;
+        while i < full {
+            a0 = _mm256_add_ps(a0, z(i));
+            a1 = _mm256_add_ps(a1, z(i + 8));
+            a2 = _mm256_add_ps(a2, z(i + 16));
+            a3 = _mm256_add_ps(a3, z(i + 24));
+            i += 32;
+        }
+        _mm256_storeu_ps(h.as_mut_ptr(), _mm256_add_ps(_mm256_add_ps(a0, a1), _mm256_add_ps(a2, a3)));
+    }
+    reduce8(h) == 0.0 && all_finite_portable(&x[full..])
+}
+
+/// True when every value is finite.
+pub(crate) fn all_finite(x: &[f32]) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: AVX2 is present.
+            return unsafe { all_finite_avx2(x) };
+        }
+    }
+    all_finite_portable(x)
 }
 
 /// Adam's moments below the smallest normal f32 are stored as 0 (see [`adam_step`]).
@@ -311,10 +438,21 @@ mod tests {
     }
 
     #[test]
+    fn avx2_dot_gives_the_bits_of_the_portable_one() {
+        for n in [0, 1, 15, 16, 17, 31, 32, 33, 64, 300, 601] {
+            let a: Vec<f32> = (0..n).map(|i| ((i as f32) * 0.7313).sin() * 1.37).collect();
+            let b: Vec<f32> = (0..n).map(|i| ((i as f32) * 1.913).cos() / 3.1).collect();
+            assert_eq!(dot_dispatch(&a, &b).to_bits(), dot(&a, &b).to_bits(), "n = {n}");
+        }
+    }
+
+    #[test]
     fn all_finite_finds_nan_and_inf_anywhere() {
-        let mut x = vec![1.0f32; 100];
-        assert!(all_finite(&x));
-        for i in [0, 31, 32, 99] {
+        let mut x = vec![1.0f32; 200];
+        assert!(all_finite(&x) && all_finite_portable(&x));
+        for i in [0, 31, 32, 63, 64, 127, 128, 199] {
+            x[i] = f32::INFINITY;
+            assert!(!all_finite_portable(&x));
             x[i] = f32::NAN;
             assert!(!all_finite(&x));
             x[i] = f32::NEG_INFINITY;

@@ -1,7 +1,7 @@
 //! `update` allocates nothing after its first call (counted by a global allocator).
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use ddpg::{Ddpg, DdpgParams};
 use rand::RngExt;
@@ -9,12 +9,24 @@ use rl_core::rng::stream;
 use rl_core::{Agent, Transition};
 
 struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    // Per thread: the test harness's own threads allocate concurrently (output capture, timers).
+    static ALLOCS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    let _ = ALLOCS.try_with(|c| c.set(c.get() + 1));
+}
+
+fn allocations() -> usize {
+    ALLOCS.with(Cell::get)
+}
 
 // SAFETY: forwards to the system allocator, only counting calls.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        count();
         // SAFETY: same contract as the caller's.
         unsafe { System.alloc(layout) }
     }
@@ -23,7 +35,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        count();
         // SAFETY: same contract as the caller's.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -34,6 +46,10 @@ static GLOBAL: Counting = Counting;
 
 #[test]
 fn update_does_not_allocate_after_the_first_call() {
+    // The counter sees this thread's allocations.
+    let before = allocations();
+    let probe = std::hint::black_box(vec![1u8; 10]);
+    assert!(allocations() > before && probe.len() == 10);
     for (s, a, hidden) in [(10, 1, vec![64, 64]), (29, 3, vec![300, 600])] {
         let p = DdpgParams::default().hidden(hidden).replay_capacity(1000).warmup_steps(0).check().unwrap();
         let mut rng = stream(1, "x");
@@ -53,11 +69,11 @@ fn update_does_not_allocate_after_the_first_call() {
         agent.update(&mut rng).unwrap().unwrap();
         let mut out = vec![0.0; a];
         let st = vec![0.5; s];
-        let before = ALLOCS.load(Ordering::Relaxed);
+        let before = allocations();
         for _ in 0..20 {
             agent.update(&mut rng).unwrap().unwrap();
             agent.act_into(&st, rl_core::Mode::Explore, &mut rng, &mut out).unwrap();
         }
-        assert_eq!(ALLOCS.load(Ordering::Relaxed) - before, 0, "allocations in update/act_into ({s}, {a})");
+        assert_eq!(allocations() - before, 0, "allocations in update/act_into ({s}, {a})");
     }
 }
