@@ -1,5 +1,5 @@
-//! Figures 4–6: a metric against training steps, one line per arm (mean over seeds) with a min–max
-//! band, as SVG and PNG. Text uses the bundled DejaVu Sans (no system fonts needed).
+//! Figures 4–6: a metric against training steps, one line per arm (mean over seeds) with a band
+//! (the report uses the 95% CI of the mean), as SVG and PNG. Text uses the bundled DejaVu Sans (no system fonts needed).
 
 use std::path::Path;
 use std::sync::Once;
@@ -28,9 +28,9 @@ pub struct Series {
     pub steps: Vec<f64>,
     /// Mean over seeds (NaN = no value at that step).
     pub mean: Vec<f64>,
-    /// Band low (min over seeds).
+    /// Band low.
     pub low: Vec<f64>,
-    /// Band high (max over seeds).
+    /// Band high.
     pub high: Vec<f64>,
 }
 

@@ -72,6 +72,8 @@ pub struct CurvePoint {
     pub min: f64,
     /// Maximum over seeds.
     pub max: f64,
+    /// Half-width of the 95% CI of the mean over seeds (NaN with one seed).
+    pub ci95: f64,
 }
 
 /// One arm's results.
@@ -150,12 +152,9 @@ fn curve(runs: &[Vec<MetricsRow>], get: impl Fn(&MetricsRow) -> Option<f64>) -> 
     }
     by_step
         .into_iter()
-        .map(|(step, v)| CurvePoint {
-            step,
-            n: v.len(),
-            mean: mean(&v),
-            min: v.iter().copied().fold(f64::INFINITY, f64::min),
-            max: v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        .map(|(step, v)| {
+            let s = stats::summary(&v);
+            CurvePoint { step, n: s.n, mean: s.mean, min: s.min, max: s.max, ci95: s.ci95 }
         })
         .collect()
 }
@@ -443,14 +442,14 @@ pub fn markdown(r: &Report, exp: &Experiment) -> String {
                 .join(", ")
         );
     }
-    let _ = writeln!(s, "## Training (Figs. 4–6: mean over seeds, band = min–max)\n");
+    let _ = writeln!(s, "## Training (Figs. 4–6: mean over seeds, band = 95% CI of the mean)\n");
     let _ = writeln!(
         s,
         "![avg_episode_reward](avg_episode_reward.svg)\n![q_loss](q_loss.svg)\n![policy_loss](policy_loss.svg)\n"
     );
     let _ = writeln!(
         s,
-        "| arm | last avg_episode_reward (mean) | categories at end | wall s per run |\n|---|---:|---:|---:|"
+        "| arm | last avg_episode_reward (mean) | categories at end | wall s per run (shared machine) |\n|---|---:|---:|---:|"
     );
     for a in &r.arms {
         let _ = writeln!(
@@ -479,8 +478,9 @@ fn series(r: &Report, get: impl Fn(&ArmReport) -> &Vec<CurvePoint>) -> Vec<Serie
                 name: a.name.clone(),
                 steps: c.iter().map(|p| p.step as f64).collect(),
                 mean: c.iter().map(|p| p.mean).collect(),
-                low: c.iter().map(|p| p.min).collect(),
-                high: c.iter().map(|p| p.max).collect(),
+                // 95% CI of the mean over seeds; min–max with a single seed.
+                low: c.iter().map(|p| if p.ci95.is_finite() { p.mean - p.ci95 } else { p.min }).collect(),
+                high: c.iter().map(|p| if p.ci95.is_finite() { p.mean + p.ci95 } else { p.max }).collect(),
             }
         })
         .collect()
