@@ -10,6 +10,14 @@ use runner::build::{self, Built};
 use runner::metrics::Model;
 use runner::{Overrides, RunOptions, RunStatus, config, report};
 
+/// `println!` that ignores a closed stdout (e.g. `artpilot run … | head`) instead of panicking.
+macro_rules! outln {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
 /// Fuzzy ART + DDPG (+ curiosity) experiments from one TOML file.
 #[derive(Parser, Debug)]
 #[command(name = "artpilot", version, about)]
@@ -122,7 +130,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Check { config } => {
             let exp = config::load(&config, &Overrides::default())?;
             Built::new(&exp)?;
-            println!(
+            outln!(
                 "{}: ok — experiment {:?}: {} arms × {} seeds × {} steps, records every {} steps, output {}",
                 config.display(),
                 exp.name,
@@ -157,7 +165,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             let opts = RunOptions { jobs, resume, stop: &STOP, stop_at: stop_at_step, progress: !quiet };
             let outcome = runner::run_experiment(&exp, &built, &opts)?;
             let count = |s| outcome.runs.iter().filter(|(_, st)| *st == s).count();
-            println!(
+            outln!(
                 "runs: {} trained, {} skipped (already finished), {} interrupted in {:.1} s",
                 count(RunStatus::Finished),
                 count(RunStatus::Skipped),
@@ -165,7 +173,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 started.elapsed().as_secs_f64()
             );
             if outcome.interrupted() {
-                println!(
+                outln!(
                     "interrupted: checkpoints written under {}; continue with: artpilot run {} --resume",
                     outcome.dir.display(),
                     config.display()
@@ -173,7 +181,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 return Ok(ExitCode::from(130));
             }
             let (r, files) = report::write_report(&exp, &built)?;
-            println!(
+            outln!(
                 "\ngeneralization ({} layouts × {} episodes per seed; mean ± 95% CI over seeds):",
                 r.layouts.len(),
                 r.generalization_episodes
@@ -184,7 +192,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                         format!(", p vs {} = {:.3}", r.reference.as_deref().unwrap_or("-"), w.p)
                     })
                 };
-                println!(
+                outln!(
                     "  {:<24} final {:>8.2} ± {:<7.2} best {:>8.2} ± {:<7.2}{}",
                     a.name,
                     a.final_model.summary.mean,
@@ -194,12 +202,12 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                     p(&a.final_model.welch_vs_reference)
                 );
             }
-            println!("\nwrote:");
+            outln!("\nwrote:");
             for f in files {
-                println!("  {}", f.display());
+                outln!("  {}", f.display());
             }
             for a in &r.arms {
-                println!("avg_episode_reward[{}]: {:.2}", a.name, a.final_model.summary.mean);
+                outln!("avg_episode_reward[{}]: {:.2}", a.name, a.final_model.summary.mean);
             }
             Ok(ExitCode::SUCCESS)
         }
@@ -209,7 +217,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             for (name, eps) in &res {
                 let v: Vec<f64> = eps.iter().map(|e| e.reward).collect();
                 let coll = eps.iter().filter(|e| e.collided).count();
-                println!(
+                outln!(
                     "{name:<28} mean {:>8.2} over {} episodes ({} collisions)",
                     v.iter().sum::<f64>() / v.len().max(1) as f64,
                     v.len(),
@@ -217,18 +225,18 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 );
                 all.extend(v);
             }
-            println!("avg_episode_reward: {:.2}", all.iter().sum::<f64>() / all.len().max(1) as f64);
+            outln!("avg_episode_reward: {:.2}", all.iter().sum::<f64>() / all.len().max(1) as f64);
             Ok(ExitCode::SUCCESS)
         }
         Command::Render { run_dir, output, layout, model, seed } => {
             let (reward, steps, collided) =
                 build::render_run(&run_dir, model.into(), layout.as_deref(), seed, &output)?;
-            println!(
+            outln!(
                 "wrote {} ({steps} steps{})",
                 output.display(),
                 if collided { ", ended in a collision" } else { "" }
             );
-            println!("avg_episode_reward: {reward:.2}");
+            outln!("avg_episode_reward: {reward:.2}");
             Ok(ExitCode::SUCCESS)
         }
     }
