@@ -1,16 +1,9 @@
 //! faer `matmul` at the layer shapes of the DDPG benches (forward, weight gradient, input gradient),
-//! timed by on-CPU time (`/proc/thread-self/schedstat`) so other load on the machine counts less.
+//! timed as the fastest of 20 batches of calls (wall clock), so other load on the machine counts less.
 #![allow(clippy::print_stdout, missing_docs)]
 
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
-
-fn cpu_ns() -> u64 {
-    std::fs::read_to_string("/proc/thread-self/schedstat")
-        .ok()
-        .and_then(|s| s.split_whitespace().next().and_then(|x| x.parse().ok()))
-        .unwrap_or(0)
-}
 
 /// Times `dst (m × n) += op(A) op(B)` with inner dimension k; `ta`/`tb` view A/B transposed.
 fn t(name: &str, m: usize, n: usize, k: usize, ta: bool, tb: bool) {
@@ -34,12 +27,16 @@ fn t(name: &str, m: usize, n: usize, k: usize, ta: bool, tb: bool) {
     for _ in 0..10 {
         run(&mut c);
     }
-    let c0 = cpu_ns();
-    for _ in 0..reps {
-        run(&mut c);
-        std::hint::black_box(&mut c);
+    let reps = reps / 20 + 1;
+    let mut dt = f64::INFINITY;
+    for _ in 0..20 {
+        let t0 = std::time::Instant::now();
+        for _ in 0..reps {
+            run(&mut c);
+            std::hint::black_box(&mut c);
+        }
+        dt = dt.min(t0.elapsed().as_secs_f64() / reps as f64);
     }
-    let dt = (cpu_ns() - c0) as f64 * 1e-9 / reps as f64;
     let gflops = 2.0 * (m * n * k) as f64 / dt / 1e9;
     println!("{name:6} {m}x{n}x{k} ta={ta} tb={tb}: {:.2} us, {gflops:.1} GFLOP/s", dt * 1e6);
 }
@@ -55,4 +52,8 @@ fn main() {
     t("sqdX", 64, 64, 64, true, false);
     t("in0", 64, 64, 11, false, false);
     t("dW0s", 64, 11, 64, false, true);
+    // Thin output layers (the hand-written kernels' job in the networks).
+    t("thin1", 1, 64, 600, false, false);
+    t("thin3", 3, 64, 600, false, false);
+    t("thin1s", 1, 64, 64, false, false);
 }

@@ -36,7 +36,29 @@ fn cpu_ns() -> u64 {
         .unwrap_or(0)
 }
 
+/// The thin-layer kernel at the shapes of `--example mm`'s thin1/thin3/thin1s (fastest of 20 batches).
+fn thin_layers() {
+    for (inp, out) in [(600, 1), (600, 3), (64, 1)] {
+        let mut m = ddpg::Mlp::new(&[inp, out], &[ddpg::Activation::Linear]).unwrap();
+        m.init_uniform(&mut rl_core::rng::stream(0, "w"), 0.1);
+        let mut ws = m.workspace(64);
+        ws.input_mut(64).iter_mut().enumerate().for_each(|(i, x)| *x = (i as f32 * 0.1).sin());
+        let mut best = f64::INFINITY;
+        for _ in 0..20 {
+            let t = Instant::now();
+            for _ in 0..200 {
+                m.forward(&mut ws, 64);
+                std::hint::black_box(ws.output(64));
+            }
+            best = best.min(t.elapsed().as_secs_f64() / 200.0);
+        }
+        let gflops = 2.0 * (inp * out * 64) as f64 / best / 1e9;
+        println!("thin layer {inp} -> {out}, batch 64: {:.2} us, {gflops:.1} GFLOP/s", best * 1e6);
+    }
+}
+
 fn main() {
+    thin_layers();
     let which = std::env::args().nth(1).unwrap_or_default();
     for (s, a, h, n) in [(10, 1, vec![64, 64], 20000), (29, 3, vec![300, 600], 300)] {
         if (which == "small" && s != 10) || (which == "big" && s == 10) {

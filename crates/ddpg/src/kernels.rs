@@ -147,6 +147,54 @@ unsafe fn dot_avx2(a: &[f32], b: &[f32]) -> f32 {
     s
 }
 
+/// Two dot products `(dot(w, x0), dot(w, x1))` sharing the loads of `w`; each is summed exactly as
+/// [`dot`] sums it, so the bits are the same.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn dot2_avx2(w: &[f32], x0: &[f32], x1: &[f32]) -> (f32, f32) {
+    use std::arch::x86_64::*;
+    let n = w.len().min(x0.len()).min(x1.len());
+    let (pw, p0, p1) = (w.as_ptr(), x0.as_ptr(), x1.as_ptr());
+    let full = n / (2 * LANES) * (2 * LANES);
+    let mut i = 0;
+    let (mut h0, mut h1) = ([0.0f32; 8], [0.0f32; 8]);
+    // SAFETY: every load reads 8 floats starting below n − 7 (loop bounds); `h0`, `h1` hold 8 floats.
+    unsafe {
+        let z = _mm256_setzero_ps();
+        // Column c's two 16-lane accumulators as (low, high) 8-lane halves: [acc0l, acc0h, acc1l, acc1h].
+        let mut c0 = [z; 4];
+        let mut c1 = [z; 4];
+        while i < full {
+            for (q, off) in [0usize, 8, 16, 24].into_iter().enumerate() {
+                let wv = _mm256_loadu_ps(pw.add(i + off));
+                c0[q] = _mm256_add_ps(c0[q], _mm256_mul_ps(wv, _mm256_loadu_ps(p0.add(i + off))));
+                c1[q] = _mm256_add_ps(c1[q], _mm256_mul_ps(wv, _mm256_loadu_ps(p1.add(i + off))));
+            }
+            i += 2 * LANES;
+        }
+        if i + LANES <= n {
+            for (q, off) in [0usize, 8].into_iter().enumerate() {
+                let wv = _mm256_loadu_ps(pw.add(i + off));
+                c0[q] = _mm256_add_ps(c0[q], _mm256_mul_ps(wv, _mm256_loadu_ps(p0.add(i + off))));
+                c1[q] = _mm256_add_ps(c1[q], _mm256_mul_ps(wv, _mm256_loadu_ps(p1.add(i + off))));
+            }
+            i += LANES;
+        }
+        let fold = |c: [__m256; 4]| _mm256_add_ps(_mm256_add_ps(c[0], c[2]), _mm256_add_ps(c[1], c[3]));
+        _mm256_storeu_ps(h0.as_mut_ptr(), fold(c0));
+        _mm256_storeu_ps(h1.as_mut_ptr(), fold(c1));
+    }
+    let (mut s0, mut s1) = (reduce8(h0), reduce8(h1));
+    for j in i..n {
+        s0 += w[j] * x0[j];
+        s1 += w[j] * x1[j];
+    }
+    (s0, s1)
+}
+
 /// [`dot`] through AVX2 where the CPU has it (same bits either way).
 #[inline]
 fn dot_dispatch(a: &[f32], b: &[f32]) -> f32 {
@@ -162,7 +210,8 @@ fn dot_dispatch(a: &[f32], b: &[f32]) -> f32 {
 
 /// `out[j + b r] (+)= Σ_i a[i + j n] · d[i + b n]` for j < r, b < batch: `out = Aᵀ D` with the
 /// columns of A (n × r) and D (n × batch) contiguous. `accumulate` adds to `out` instead of
-/// replacing it.
+/// replacing it. Columns of D go two at a time through one pass over A's column (same bits as one
+/// at a time).
 pub(crate) fn dots(
     a: &[f32],
     n: usize,
@@ -172,13 +221,29 @@ pub(crate) fn dots(
     out: &mut [f32],
     accumulate: bool,
 ) {
-    for b in 0..batch {
+    let put = |o: &mut f32, v: f32| *o = if accumulate { *o + v } else { v };
+    let mut b = 0;
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            while b + 2 <= batch {
+                let (x0, x1) = (&d[b * n..(b + 1) * n], &d[(b + 1) * n..(b + 2) * n]);
+                for j in 0..r {
+                    // SAFETY: AVX2 is present.
+                    let (v0, v1) = unsafe { dot2_avx2(&a[j * n..(j + 1) * n], x0, x1) };
+                    put(&mut out[j + b * r], v0);
+                    put(&mut out[j + (b + 1) * r], v1);
+                }
+                b += 2;
+            }
+        }
+    }
+    while b < batch {
         let col = &d[b * n..(b + 1) * n];
         for j in 0..r {
-            let v = dot_dispatch(&a[j * n..(j + 1) * n], col);
-            let o = &mut out[j + b * r];
-            *o = if accumulate { *o + v } else { v };
+            put(&mut out[j + b * r], dot_dispatch(&a[j * n..(j + 1) * n], col));
         }
+        b += 1;
     }
 }
 
@@ -443,6 +508,23 @@ mod tests {
             let a: Vec<f32> = (0..n).map(|i| ((i as f32) * 0.7313).sin() * 1.37).collect();
             let b: Vec<f32> = (0..n).map(|i| ((i as f32) * 1.913).cos() / 3.1).collect();
             assert_eq!(dot_dispatch(&a, &b).to_bits(), dot(&a, &b).to_bits(), "n = {n}");
+        }
+    }
+
+    #[test]
+    fn two_column_dots_give_the_bits_of_single_dots() {
+        for n in [5, 16, 40, 64, 600] {
+            let (r, batch) = (3, 5);
+            let a: Vec<f32> = (0..n * r).map(|i| ((i as f32) * 0.37).sin()).collect();
+            let d: Vec<f32> = (0..n * batch).map(|i| ((i as f32) * 0.91).cos() * 0.7).collect();
+            let mut out = vec![0.0; r * batch];
+            dots(&a, n, r, &d, batch, &mut out, false);
+            for b in 0..batch {
+                for j in 0..r {
+                    let want = dot(&a[j * n..(j + 1) * n], &d[b * n..(b + 1) * n]);
+                    assert_eq!(out[j + b * r].to_bits(), want.to_bits(), "n {n} b {b} j {j}");
+                }
+            }
         }
     }
 
