@@ -19,7 +19,7 @@ pub struct FuzzyResonance<F> {
     pub resonant: bool,
 }
 
-/// Fuzzy ART (Carpenter, Grossberg & Rosen 1991) over inputs x ∈ [0,1]^d, complement-coded as
+/// Fuzzy ART (Carpenter, Grossberg & Rosen 1991) over inputs x ∈ [0, 1]^d, complement-coded as
 /// I = (x, 1 − x).
 ///
 /// - choice (eq. 1) T_j = |I ∧ w_j| / (α + |w_j|), categories searched in decreasing T_j, equal T_j
