@@ -51,7 +51,7 @@ pub struct FuzzyArt<F: Float> {
     theta: F,
     dim: F,
     one_minus_beta: F,
-    arch: Arch,
+    pub(crate) arch: Arch,
 }
 
 impl<F: Float> FuzzyArt<F> {

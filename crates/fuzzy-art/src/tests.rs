@@ -156,3 +156,37 @@ fn types_are_send_and_sync() {
     is::<FuzzyArtParams<f32>>();
     is::<crate::FuzzyArtError>();
 }
+
+/// The SIMD path and pulp's scalar fallback give bit-identical labels and weights.
+fn simd_equals_scalar<F: crate::Float>(of: impl Fn(f64) -> F, bits: impl Fn(F) -> u64) {
+    use rand::RngExt;
+    let d = 5;
+    let p = FuzzyArtParams::<F>::default().vigilance(of(0.93)).learning_rate(of(0.5)).check().unwrap();
+    let mut simd = FuzzyArt::new(p, d).unwrap();
+    let mut scalar = FuzzyArt::new(p, d).unwrap();
+    scalar.arch = pulp::Arch::Scalar;
+    let mut rng = rl_core::rng::stream(3, "fuzzy-art.simd-vs-scalar");
+    for _ in 0..4000 {
+        let x: Vec<F> = (0..d)
+            .map(|_| {
+                if rng.random::<bool>() {
+                    of(rng.random::<f64>())
+                } else {
+                    of(f64::from(rng.random_range(0..=4u32)) / 4.0)
+                }
+            })
+            .collect();
+        assert_eq!(simd.learn(&x).unwrap(), scalar.learn(&x).unwrap());
+        assert_eq!(simd.classify(&x).unwrap(), scalar.classify(&x).unwrap());
+    }
+    assert!(simd.n_categories() > 100, "enough categories for full blocks");
+    let a: Vec<u64> = simd.prototypes().concat().into_iter().map(&bits).collect();
+    let b: Vec<u64> = scalar.prototypes().concat().into_iter().map(&bits).collect();
+    assert_eq!(a, b);
+}
+
+#[test]
+fn simd_path_equals_scalar_fallback() {
+    simd_equals_scalar::<f32>(|v| v as f32, |v| u64::from(v.to_bits()));
+    simd_equals_scalar::<f64>(|v| v, f64::to_bits);
+}
