@@ -332,3 +332,73 @@ fn named_field(text: &str, section: &[Seg], message: &str) -> Option<String> {
         message.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_')).filter(|w| !w.is_empty()).collect();
     t.iter().map(|(k, _)| k.get_ref().to_string()).find(|k| words.contains(k.as_str()))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const BASE: &str = "name = \"t\"\nseeds = [0, 1]\n[train]\nsteps = 100\n[eval]\nevery = 50\n\
+                        [env.sim2d]\n[[arms]]\nname = \"DDPG\"\n[[arms]]\nname = \"FART\"\n\
+                        clusterer = { fuzzy_art = { vigilance = 0.9 } }\n";
+
+    fn err(text: &str, o: &Overrides) -> (String, usize, String) {
+        match parse(text, Path::new("x.toml"), o).unwrap_err() {
+            ConfigError::Invalid { key, line, message, .. }
+            | ConfigError::Parse { key, line, message, .. } => (key, line, message),
+            e => panic!("{e}"),
+        }
+    }
+
+    #[test]
+    fn base_parses_with_defaults() {
+        let e = parse(BASE, Path::new("x.toml"), &Overrides::default()).unwrap();
+        assert_eq!(e.eval.episodes, 10);
+        assert_eq!(e.eval.generalization_episodes, 5);
+        assert_eq!(e.output, PathBuf::from("runs"));
+        assert_eq!(e.arms[1].kind(), ArmKind::Clustered);
+        assert_eq!(e.dir(), PathBuf::from("runs/t"));
+    }
+
+    #[test]
+    fn every_problem_names_its_key_and_line() {
+        let none = Overrides::default();
+        let cases: [(&str, &str, &str, usize, &str); 9] = [
+            ("name = \"t\"", "name = \"a/b\"", "name", 1, "not allowed"),
+            ("seeds = [0, 1]", "seeds = [0, 0]", "seeds[1]", 2, "twice"),
+            ("seeds = [0, 1]", "seeds = []", "seeds", 2, "at least one"),
+            ("steps = 100", "steps = 0", "train.steps", 4, "at least 1"),
+            ("every = 50", "every = 0", "eval.every", 6, "at least 1"),
+            ("every = 50", "every = 50\nepisodes = 0", "eval.episodes", 7, "at least 1"),
+            ("name = \"FART\"", "name = \"DDPG\"", "arms[1].name", 11, "twice"),
+            ("[env.sim2d]", "[env.sim2d]\nmax_steps = 0", "env.sim2d.max_steps", 8, "max_steps"),
+            ("[env.sim2d]", "[report]\nbaseline = \"fancy\"\n[env.sim2d]", "report.baseline", 8, "fancy"),
+        ];
+        for (from, to, key, line, words) in cases {
+            let text = BASE.replacen(from, to, 1);
+            let (k, l, m) = err(&text, &none);
+            assert_eq!((k.as_str(), l), (key, line), "{to}: {m}");
+            assert!(m.contains(words), "{to}: {m}");
+        }
+    }
+
+    #[test]
+    fn overrides_are_validated_too() {
+        let (k, _, m) = err(BASE, &Overrides { seeds: Some(0), ..Overrides::default() });
+        assert_eq!(k, "seeds");
+        assert!(m.contains("at least one"));
+        let e = parse(
+            BASE,
+            Path::new("x.toml"),
+            &Overrides { seeds: Some(1), steps: Some(7), out: Some("o".into()) },
+        )
+        .unwrap();
+        assert_eq!((e.seeds.len(), e.train.steps, e.dir()), (1, 7, PathBuf::from("o/t")));
+    }
+
+    #[test]
+    fn torcs_is_not_an_env_yet_and_says_what_is() {
+        let (k, l, m) = err(&BASE.replace("[env.sim2d]", "[env.torcs]"), &Overrides::default());
+        assert_eq!((k.as_str(), l), ("env.torcs", 7), "{m}");
+        assert!(m.contains("sim2d"), "{m}");
+    }
+}
