@@ -215,10 +215,8 @@ pub fn render_run(
     scene.trajectory = &traj;
     scene.sensor_range = built.env.physics().sensor_range();
     scene.title = Some(format!(
-        "{} {} model on {layout}: {} steps{}",
-        info.plan.label(),
+        "{} model, {layout}: {steps} steps{}",
         model.as_str(),
-        steps,
         if collided { ", collision" } else { "" }
     ));
     let r = match out.extension().and_then(|e| e.to_str()) {
