@@ -268,8 +268,9 @@ fn model_files_are_safetensors_with_torch_layout() {
 }
 
 /// Rewrites the critic's weights in a saved model with `f(layer, old)` and loads it back.
-fn poison_critic(ag: &mut Ddpg, f: impl Fn(usize, f32) -> f32) {
-    let dir = tmpdir("poison");
+fn poison_critic(ag: &mut Ddpg, name: &str, f: impl Fn(usize, f32) -> f32) {
+    // One directory per test: tests run in parallel threads of one process.
+    let dir = tmpdir(name);
     ag.save_model(&dir).unwrap();
     let bytes = std::fs::read(dir.join(ddpg::WEIGHTS_FILE)).unwrap();
     let st = safetensors::SafeTensors::deserialize(&bytes).unwrap();
@@ -307,7 +308,7 @@ fn filled(seed: u64) -> Ddpg {
 #[test]
 fn non_finite_loss_stops_update_and_changes_nothing() {
     let mut ag = filled(1);
-    poison_critic(&mut ag, |_, w| w.signum() * 1e30);
+    poison_critic(&mut ag, "poison-loss", |_, w| w.signum() * 1e30);
     let before = ag.critic().params().to_vec();
     let e = ag.update_step(&mut stream(1, "r")).unwrap_err();
     assert!(matches!(e, DdpgError::NonFiniteLoss { which: "q_loss", .. }), "{e}");
@@ -319,7 +320,7 @@ fn non_finite_gradient_is_named_by_net_and_layer() {
     let mut ag = filled(2);
     // Hidden weights 1e15 keep the forward pass and the loss finite (activations ≲ 1e31), but the last
     // layer's weight gradient dz·h overflows.
-    poison_critic(&mut ag, |l, w| if l < 2 { w.signum() * 1e15 } else { w });
+    poison_critic(&mut ag, "poison-grad", |l, w| if l < 2 { w.signum() * 1e15 } else { w });
     let e = ag.update_step(&mut stream(2, "r")).unwrap_err();
     match e {
         DdpgError::NonFiniteParam { what: "gradient", net: "critic", layer, tensor, .. } => {
