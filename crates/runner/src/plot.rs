@@ -34,13 +34,18 @@ pub struct Series {
     pub high: Vec<f64>,
 }
 
-const COLOURS: [RGBColor; 6] = [
+/// The "tab10" palette: distinct for up to 10 arms.
+const COLOURS: [RGBColor; 10] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
     RGBColor(214, 39, 40),
     RGBColor(148, 103, 189),
     RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
 ];
 
 /// Writes `<stem>.svg` and `<stem>.png`.
@@ -103,7 +108,8 @@ fn draw<DB: DrawingBackend>(
         if lo.len() > 1 {
             let mut poly = hi.clone();
             poly.extend(lo.iter().rev());
-            chart.draw_series(std::iter::once(Polygon::new(poly, c.mix(0.18)))).map_err(e)?;
+            let alpha = if series.len() > 4 { 0.07 } else { 0.18 };
+            chart.draw_series(std::iter::once(Polygon::new(poly, c.mix(alpha)))).map_err(e)?;
         }
         chart
             .draw_series(LineSeries::new(pts(&s.mean), c.stroke_width(2)))

@@ -355,8 +355,11 @@ pub fn markdown(r: &Report, exp: &Experiment) -> String {
         let _ = writeln!(s, "{avg}\n");
     }
     let _ = writeln!(s, "## Mean ± 95% CI over seeds (per seed: mean over every layout and episode)\n");
-    let vs = r.reference.as_deref().unwrap_or("-");
-    let _ = writeln!(s, "| arm | model | seeds | mean ± 95% CI | min | max | collisions | Welch p vs {vs} |");
+    let vs = match r.reference.as_deref() {
+        Some(a) => format!("Welch p vs {a}"),
+        None => "Welch p (no DDPG arm: see the pairwise table)".into(),
+    };
+    let _ = writeln!(s, "| arm | model | seeds | mean ± 95% CI | min | max | collisions | {vs} |");
     let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|---|");
     for a in &r.arms {
         for (m, mr) in [("final", &a.final_model), ("best", &a.best_model)] {
