@@ -47,7 +47,7 @@ enum Command {
     Run {
         /// The experiment file (e.g. configs/paper-2d.toml).
         config: PathBuf,
-        /// Base output directory (replaces the config's `output`; results go to DIR/<name>/).
+        /// Base output directory (replaces the config's `output`; results go to DIR/NAME/).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Runs at a time (each run uses one thread).
@@ -76,7 +76,7 @@ enum Command {
     },
     /// Evaluates a run's saved model (greedy, external reward) on layouts.
     Eval {
-        /// A run directory (runs/<experiment>/<arm>/seed-<k>).
+        /// A run directory (runs/EXPERIMENT/ARM/seed-K).
         run_dir: PathBuf,
         /// A layout (`training`, `generalization:3`) or family (`generalization-dense`); default:
         /// the experiment's generalization layouts.

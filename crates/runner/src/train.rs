@@ -115,7 +115,7 @@ pub struct Run {
     next_state: Vec<Real>,
 }
 
-/// Maps a raw observation to the agent's state: [0,1] by the spec (clipped features counted), then
+/// Maps a raw observation to the agent's state: [0, 1] by the spec (clipped features counted), then
 /// the winning prototype if there is a clusterer (learning or classifying). Writes `out` (and
 /// `encoded` = the clusterer's encoding of the observation) and returns (clipped, resonance).
 #[allow(clippy::too_many_arguments)] // the buffers are the caller's, to avoid allocating per step
