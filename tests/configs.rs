@@ -19,7 +19,7 @@ fn every_config_parses_and_checks() {
         assert!(!exp.arms.is_empty());
         n += 1;
     }
-    assert!(n >= 3, "configs/ should hold paper-2d, quick-2d and ablation-vigilance");
+    assert!(n >= 5, "configs/ should hold paper-2d, quick-2d, ablation-vigilance, torcs-sim, torcs-alpine");
 }
 
 #[test]
@@ -51,4 +51,35 @@ fn ablation_has_both_arms_at_every_vigilance() {
         }
     }
     assert!(exp.arms.iter().all(|a| a.clusterer.is_some()), "no DDPG arm: pairwise comparison");
+}
+
+#[test]
+fn torcs_configs_are_the_paper_set_up() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs");
+    let sim = config::load(&root.join("torcs-sim.toml"), &Overrides::default()).unwrap();
+    let runner::EnvConfig::Torcs(t) = &sim.env else { panic!("torcs-sim is not a torcs experiment") };
+    let s = t.train.simulator.as_ref().expect("the loopback simulator");
+    assert_eq!((s.track.name(), t.test_track.map(|t| t.name())), ("alpine-like", Some("ruudskogen-like")));
+    assert_eq!(format!("{:?}", s.mode), "Lockstep");
+    assert_eq!((sim.seeds.len(), sim.agent.hidden.as_slice(), sim.arms.len()), (5, &[64, 64][..], 3));
+    let real = config::load(&root.join("torcs-alpine.toml"), &Overrides::default()).unwrap();
+    let runner::EnvConfig::Torcs(t) = &real.env else { panic!("torcs-alpine is not a torcs experiment") };
+    assert!(t.train.simulator.is_none() && t.test_track.is_none());
+    assert_eq!(format!("{:?}", t.train.reset), "Relaunch");
+    assert_eq!(t.train.port, 3001);
+    let args = |c: &runner::build::TorcsSection, test: bool| {
+        let cfg = if test { t.test.as_ref().unwrap() } else { &c.train };
+        cfg.launch.as_ref().unwrap().args.clone()
+    };
+    assert!(args(t, false).last().unwrap().ends_with("/race-alpine-1.xml"));
+    assert!(args(t, true).last().unwrap().ends_with("/race-ruudskogen.xml"));
+    assert_eq!((real.train.steps, real.eval.every), (2_100_000, 30_000));
+    assert_eq!(real.agent.hidden, [300, 600]);
+    let names: Vec<&str> = real.arms.iter().map(|a| a.name.as_str()).collect();
+    assert_eq!(names, ["DDPG", "FARTDDPG", "curiosity-FARTDDPG"]);
+    // Built::new contacts nothing for a real server: it checks anywhere, TORCS or not.
+    let built = Built::new(&real).unwrap();
+    use runner::Factory as _;
+    assert_eq!(built.layouts()[9], "race-ruudskogen:10");
+    assert!(built.shares_server());
 }

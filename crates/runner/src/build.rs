@@ -1,5 +1,7 @@
-//! The only module that names concrete crates: builds envs (sim2d), agents (ddpg), clusterers
-//! (fuzzy-art) and shapers (curiosity) from an [`Experiment`], as a [`Factory`].
+//! The only module that names concrete crates: builds envs (sim2d, torcs-link in [`torcs`]), agents
+//! (ddpg), clusterers (fuzzy-art) and shapers (curiosity) from an [`Experiment`], as a [`Factory`].
+
+pub mod torcs;
 
 use std::path::Path;
 
@@ -21,6 +23,15 @@ pub type AgentParams = ddpg::DdpgParams;
 pub type ArtParams = fuzzy_art::FuzzyArtParams<f32>;
 /// The `[env.sim2d]` section.
 pub type Sim2dConfig = sim2d::Sim2dConfig;
+pub use torcs::TorcsSection;
+
+/// The checked environment of an experiment.
+#[derive(Debug)]
+#[allow(clippy::large_enum_variant)] // one per experiment
+enum EnvBuilt {
+    Sim2d(ValidSim2dConfig),
+    Torcs(torcs::TorcsBuilt),
+}
 
 pub(crate) fn check_agent(p: &AgentParams) -> Result<(), String> {
     p.clone().check().map(|_| ()).map_err(|e| e.to_string())
@@ -41,7 +52,7 @@ pub(crate) fn check_baseline(b: &str) -> Result<(), String> {
 /// Components of every arm of an experiment, checked.
 #[derive(Debug)]
 pub struct Built {
-    env: ValidSim2dConfig,
+    env: EnvBuilt,
     agent: DdpgValidParams,
     arts: Vec<Option<FuzzyArtValidParams<f32>>>,
     shapers: Vec<Option<CuriosityValidParams>>,
@@ -58,8 +69,12 @@ impl Built {
     /// # Errors
     /// An invalid section (normally caught by [`crate::config::load`] already).
     pub fn new(exp: &Experiment) -> Result<Self, RunnerError> {
-        let EnvConfig::Sim2d(c) = &exp.env;
-        let env = c.clone().check().map_err(|e| build_err("env.sim2d", e))?;
+        let env = match &exp.env {
+            EnvConfig::Sim2d(c) => EnvBuilt::Sim2d(c.clone().check().map_err(|e| build_err("env.sim2d", e))?),
+            EnvConfig::Torcs(c) => {
+                EnvBuilt::Torcs(torcs::TorcsBuilt::new(c, exp.eval.generalization_episodes)?)
+            }
+        };
         let agent = exp.agent.clone().check().map_err(|e| build_err("agent", e))?;
         let mut arts = Vec::new();
         let mut shapers = Vec::new();
@@ -78,20 +93,32 @@ impl Built {
             });
         }
         let baseline = match &exp.report.baseline {
+            Some(_) if matches!(env, EnvBuilt::Torcs(_)) => {
+                return Err(build_err("report.baseline", "no baseline policy for torcs"));
+            }
             Some(b) => Some(b.parse::<Baseline>().map_err(|e| build_err("report.baseline", e))?),
             None => None,
         };
         Ok(Self { env, agent, arts, shapers, baseline })
     }
 
-    fn layout(&self, name: &str) -> Result<&sim2d::Layout, RunnerError> {
-        if name == self.env.layout().name() {
-            return Ok(self.env.layout());
+    /// The sim2d configuration (an error for a torcs experiment).
+    fn sim2d(&self) -> Result<&ValidSim2dConfig, RunnerError> {
+        match &self.env {
+            EnvBuilt::Sim2d(c) => Ok(c),
+            EnvBuilt::Torcs(_) => Err(build_err("env", "this needs a sim2d experiment, not torcs")),
         }
-        self.env.generalization_layouts().iter().find(|l| l.name() == name).ok_or_else(|| {
+    }
+
+    fn layout(&self, name: &str) -> Result<&sim2d::Layout, RunnerError> {
+        let env = self.sim2d()?;
+        if name == env.layout().name() {
+            return Ok(env.layout());
+        }
+        env.generalization_layouts().iter().find(|l| l.name() == name).ok_or_else(|| {
             RunnerError::Build(format!(
                 "unknown layout {name:?}: this experiment has {} and {}",
-                self.env.layout().name(),
+                env.layout().name(),
                 self.layouts().join(", ")
             ))
         })
@@ -103,10 +130,11 @@ impl Built {
     /// # Errors
     /// An unknown layout.
     pub fn sim_on(&self, name: &str) -> Result<Sim2d, RunnerError> {
+        let env = self.sim2d()?;
         match self.layout(name) {
-            Ok(l) => Ok(self.env.env_on(l)),
+            Ok(l) => Ok(env.env_on(l)),
             Err(e) => match sim2d::Layout::named(name) {
-                Ok(l) => Ok(self.env.env_on(&l)),
+                Ok(l) => Ok(env.env_on(&l)),
                 Err(_) => Err(e),
             },
         }
@@ -115,20 +143,36 @@ impl Built {
 
 impl Factory for Built {
     fn train_env(&self) -> Result<Box<dyn Env>, RunnerError> {
-        // Every training episode is reset with a seed from the run's "env" stream.
-        Ok(Box::new(self.env.training_env(stream(0, "env.unused"))))
+        match &self.env {
+            // Every training episode is reset with a seed from the run's "env" stream.
+            EnvBuilt::Sim2d(c) => Ok(Box::new(c.training_env(stream(0, "env.unused")))),
+            EnvBuilt::Torcs(t) => t.train_env(),
+        }
     }
 
     fn eval_env(&self) -> Result<Box<dyn Env>, RunnerError> {
-        Ok(Box::new(self.env.evaluation_env()))
+        match &self.env {
+            EnvBuilt::Sim2d(c) => Ok(Box::new(c.evaluation_env())),
+            EnvBuilt::Torcs(t) => t.eval_env(),
+        }
     }
 
     fn layouts(&self) -> Vec<String> {
-        self.env.generalization_layouts().iter().map(|l| l.name().to_string()).collect()
+        match &self.env {
+            EnvBuilt::Sim2d(c) => c.generalization_layouts().iter().map(|l| l.name().to_string()).collect(),
+            EnvBuilt::Torcs(t) => t.layouts(),
+        }
     }
 
     fn layout_env(&self, layout: &str) -> Result<Box<dyn Env>, RunnerError> {
-        Ok(Box::new(self.sim_on(layout)?))
+        match &self.env {
+            EnvBuilt::Sim2d(_) => Ok(Box::new(self.sim_on(layout)?)),
+            EnvBuilt::Torcs(t) => t.layout_env(layout),
+        }
+    }
+
+    fn shares_server(&self) -> bool {
+        matches!(&self.env, EnvBuilt::Torcs(t) if t.shares_server())
     }
 
     fn agent(
@@ -161,7 +205,7 @@ impl Factory for Built {
     fn baseline(&self, layout: &str, episodes: u32, seed: u64) -> Result<Option<Vec<f64>>, RunnerError> {
         let Some(kind) = self.baseline else { return Ok(None) };
         let l = self.layout(layout)?.clone();
-        let s = sim2d::evaluate_baseline(&self.env, kind, &[l], episodes as usize, seed)
+        let s = sim2d::evaluate_baseline(self.sim2d()?, kind, &[l], episodes as usize, seed)
             .map_err(|e| build_err("baseline", e))?;
         Ok(Some(s.episodes.iter().map(|e| e.reward).collect()))
     }
@@ -181,7 +225,10 @@ pub fn render_run(
 ) -> Result<(f64, u64, bool), RunnerError> {
     let info = crate::experiment::read_run_info(run_dir)?;
     let built = Built::new(&info.experiment)?;
-    let layout = layout.map_or_else(|| built.env.layout().name().to_string(), str::to_string);
+    let layout = layout.map_or_else(
+        || Ok(built.sim2d()?.layout().name().to_string()),
+        |l| Ok::<_, RunnerError>(l.to_string()),
+    )?;
     let mut env = built.sim_on(&layout)?;
     let spec = env.spec().clone();
     let (mut agent, mut clusterer) =
@@ -213,7 +260,7 @@ pub fn render_run(
     let mut scene = sim2d::Scene::new(&l);
     scene.car = Some(env.pose());
     scene.trajectory = &traj;
-    scene.sensor_range = built.env.physics().sensor_range();
+    scene.sensor_range = built.sim2d()?.physics().sensor_range();
     scene.title = Some(format!(
         "{} model, {layout}: {steps} steps{}",
         model.as_str(),
@@ -241,15 +288,18 @@ pub fn eval_run(
 ) -> Result<Vec<(String, Vec<crate::train::EpisodeOutcome>)>, RunnerError> {
     let info = crate::experiment::read_run_info(run_dir)?;
     let built = Built::new(&info.experiment)?;
-    let envs: Vec<(String, Sim2d)> = match layout {
-        None => {
-            built.layouts().into_iter().map(|n| built.sim_on(&n).map(|e| (n, e))).collect::<Result<_, _>>()?
-        }
-        Some(name) => match built.sim_on(name) {
-            Ok(e) => vec![(name.to_string(), e)],
+    let envs: Vec<(String, Box<dyn Env>)> = match (&built.env, layout) {
+        (_, None) => built
+            .layouts()
+            .into_iter()
+            .map(|n| built.layout_env(&n).map(|e| (n, e)))
+            .collect::<Result<_, _>>()?,
+        (EnvBuilt::Torcs(t), Some(name)) => vec![(name.to_string(), t.layout_env(name)?)],
+        (EnvBuilt::Sim2d(c), Some(name)) => match built.sim_on(name) {
+            Ok(e) => vec![(name.to_string(), Box::new(e) as Box<dyn Env>)],
             Err(first) => {
                 let set = sim2d::layout_set(name).map_err(|_| first)?;
-                set.iter().map(|l| (l.name().to_string(), built.env.env_on(l))).collect()
+                set.iter().map(|l| (l.name().to_string(), Box::new(c.env_on(l)) as Box<dyn Env>)).collect()
             }
         },
     };
@@ -263,7 +313,7 @@ pub fn eval_run(
         for k in 0..episodes {
             let ctx = format!("eval {} on {name}", run_dir.display());
             v.push(crate::train::greedy_episode(
-                &mut env,
+                env.as_mut(),
                 agent.as_mut(),
                 clusterer.as_deref_mut(),
                 info.plan.eval_seed + u64::from(k),

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::ConfigError;
-use crate::build::{self, AgentParams, ArtParams, Sim2dConfig};
+use crate::build::{self, AgentParams, ArtParams, Sim2dConfig, TorcsSection};
 use crate::locate::{self, Seg};
 
 /// One experiment: an environment, a training budget, an evaluation cadence, the agent and the arms.
@@ -25,7 +25,7 @@ pub struct Experiment {
     /// Evaluation cadence and generalization test.
     #[serde(default)]
     pub eval: EvalConfig,
-    /// The environment (externally tagged: `[env.sim2d]`; `[env.torcs]` is reserved for torcs-link).
+    /// The environment (externally tagged: `[env.sim2d]` or `[env.torcs]`).
     pub env: EnvConfig,
     /// DDPG hyper-parameters shared by every arm (`[agent]`).
     #[serde(default)]
@@ -76,6 +76,8 @@ impl Default for EvalConfig {
 pub enum EnvConfig {
     /// The 2D obstacle world (`[env.sim2d]`).
     Sim2d(Sim2dConfig),
+    /// TORCS over SCR, or its loopback simulator (`[env.torcs]` with `[env.torcs.train]`).
+    Torcs(Box<TorcsSection>),
 }
 
 /// `[[arms]]`: one algorithm compared.
@@ -214,6 +216,14 @@ impl Experiment {
                     && let Err(m) = build::check_baseline(b)
                 {
                     p.push(("report.baseline".into(), m));
+                }
+            }
+            EnvConfig::Torcs(c) => {
+                for (k, m) in build::torcs::problems(c) {
+                    p.push((if k.is_empty() { "env.torcs".into() } else { format!("env.torcs.{k}") }, m));
+                }
+                if self.report.baseline.is_some() {
+                    p.push(("report.baseline".into(), "torcs has no baseline policy: remove it".into()));
                 }
             }
         }
@@ -395,10 +405,73 @@ mod tests {
         assert_eq!((e.seeds.len(), e.train.steps, e.dir()), (1, 7, PathBuf::from("o/t")));
     }
 
+    const TORCS: &str = "name = \"t\"\nseeds = [0]\n[train]\nsteps = 100\n[env.torcs]\n\
+                         test_track = \"ruudskogen-like\"\n[env.torcs.train]\nmax_steps = 50\n\
+                         [env.torcs.train.simulator]\ntrack = \"alpine-like\"\n[[arms]]\nname = \"DDPG\"\n";
+
     #[test]
-    fn torcs_is_not_an_env_yet_and_says_what_is() {
-        let (k, l, m) = err(&BASE.replace("[env.sim2d]", "[env.torcs]"), &Overrides::default());
-        assert_eq!((k.as_str(), l), ("env.torcs", 7), "{m}");
-        assert!(m.contains("sim2d"), "{m}");
+    fn torcs_section_parses_with_defaults() {
+        let e = parse(TORCS, Path::new("x.toml"), &Overrides::default()).unwrap();
+        let EnvConfig::Torcs(t) = &e.env else { panic!("{e:?}") };
+        assert_eq!((t.train.max_steps, t.test_runs, t.train.port), (50, 10, 3001));
+        assert_eq!(t.test_track.map(|t| t.name()), Some("ruudskogen-like"));
+        assert!(t.test.is_none());
+    }
+
+    #[test]
+    fn torcs_problems_name_key_and_line() {
+        let none = Overrides::default();
+        let cases: [(&str, &str, &str, usize, &str); 6] = [
+            ("max_steps = 50", "max_steps = 0", "env.torcs.train.max_steps", 8, "max_steps"),
+            ("max_steps = 50", "max_stps = 5", "env.torcs.train.max_stps", 8, "unknown field"),
+            (
+                "test_track = \"ruudskogen-like\"",
+                "test_track = \"ruudskogen-like\"\ntest_runs = 0",
+                "env.torcs.test_runs",
+                7,
+                "1..=1000",
+            ),
+            (
+                "test_track = \"ruudskogen-like\"",
+                "test_track = \"monza\"",
+                "env.torcs.test_track",
+                6,
+                "alpine-like",
+            ),
+            (
+                "[env.torcs.train.simulator]\ntrack = \"alpine-like\"\n",
+                "",
+                "env.torcs.test_track",
+                6,
+                "needs",
+            ),
+            (
+                "[[arms]]",
+                "[env.torcs.test]\nmax_steps = 9\n[[arms]]",
+                "env.torcs.test_track",
+                6,
+                "exclude each other",
+            ),
+        ];
+        for (from, to, key, line, words) in cases {
+            let text = TORCS.replacen(from, to, 1);
+            let (k, l, m) = err(&text, &none);
+            assert_eq!((k.as_str(), l), (key, line), "{to}: {m}");
+            assert!(m.contains(words), "{to}: {m}");
+        }
+        // Neither a test track nor a test table.
+        let (k, _, m) = err(&TORCS.replacen("test_track = \"ruudskogen-like\"\n", "", 1), &none);
+        assert!(k.starts_with("env.torcs"), "{k}");
+        assert!(m.contains("name the test environment"), "{m}");
+        // No baseline policy for torcs.
+        let (k, _, m) = err(&format!("{TORCS}[report]\nbaseline = \"reactive\"\n"), &none);
+        assert_eq!(k, "report.baseline", "{m}");
+    }
+
+    #[test]
+    fn env_tag_must_be_known() {
+        let (k, l, m) = err(&BASE.replace("[env.sim2d]", "[env.carla]"), &Overrides::default());
+        assert_eq!((k.as_str(), l), ("env.carla", 7), "{m}");
+        assert!(m.contains("sim2d") && m.contains("torcs"), "{m}");
     }
 }

@@ -53,4 +53,10 @@ pub trait Factory: Sync {
     /// # Errors
     /// The baseline cannot be run.
     fn baseline(&self, layout: &str, episodes: u32, seed: u64) -> Result<Option<Vec<f64>>, RunnerError>;
+    /// True when the training, evaluation and test environments share one server (real TORCS: one
+    /// race per UDP port): the training episode in progress at a record is then restarted after the
+    /// evaluation episodes. Default false.
+    fn shares_server(&self) -> bool {
+        false
+    }
 }

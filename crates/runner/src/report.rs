@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::config::{ArmKind, PaperTable};
+use crate::config::{ArmKind, EnvConfig, PaperTable};
 use crate::experiment::plans;
 use crate::metrics::{self, EpisodeRow, MetricsRow, Model};
 use crate::plot::{self, Series};
@@ -301,11 +301,34 @@ fn paper_col(kind: ArmKind) -> usize {
 pub fn markdown(r: &Report, exp: &Experiment) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# Experiment `{}`\n", r.experiment);
+    let (table, eq) = match &exp.env {
+        EnvConfig::Sim2d(_) => ("Table 3", "eq. 13"),
+        EnvConfig::Torcs(t) => {
+            if t.train.simulator.is_some() {
+                let _ = writeln!(
+                    s,
+                    "> **This is torcs-link's loopback kinematic simulator (a test peer), not TORCS.** It \
+                     speaks the SCR protocol byte for byte, but the car, the tracks and so the reward scale \
+                     are its own. The paper's Table 4 numbers are printed beside ours for the shape of the \
+                     comparison only (different simulator, different reward scale).\n"
+                );
+            }
+            let _ = writeln!(
+                s,
+                "Rows \"Index\" 1–{n} are repeated test runs on the test track: index i, episode k starts \
+                 with seed eval.seed + (i − 1)·{g} + k (the simulator's start jitter; real TORCS ignores \
+                 it, so there the rows are repeated races from the same grid position).\n",
+                n = r.layouts.len(),
+                g = r.generalization_episodes
+            );
+            ("Table 4", "eq. 15")
+        }
+    };
     let _ = writeln!(
         s,
         "{} arms × {} seeds × {} training steps; a record every {} steps ({} greedy episodes on the \
          training layout, evaluation jitter, seeds {}+k). Generalization: {} jittered episodes per layout, \
-         model and seed. All rewards are external (eq. 13), whatever the arm learnt from.\n",
+         model and seed. All rewards are external ({eq}), whatever the arm learnt from.\n",
         r.arms.len(),
         exp.seeds.len(),
         r.steps,
@@ -321,7 +344,7 @@ pub fn markdown(r: &Report, exp: &Experiment) -> String {
         };
         let _ = writeln!(
             s,
-            "## Generalization, {} model (the paper's Table 3 shape; cells = mean over seeds)\n",
+            "## Generalization, {} model (the paper's {table} shape; cells = mean over seeds)\n",
             model.as_str()
         );
         let mut head = String::from("| Index | layout |");

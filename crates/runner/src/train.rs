@@ -7,7 +7,7 @@ use std::time::Instant;
 use curiosity::{RewardShaper, ShapeInput};
 use rand::RngExt;
 use rl_core::rng::{RlRng, stream};
-use rl_core::{Agent, Clusterer, Env, EnvSpec, Mode, Real, Resonance, Transition};
+use rl_core::{Agent, Clusterer, Env, EnvSpec, Mode, PersistError, Real, Resonance, Transition};
 use serde::{Deserialize, Serialize};
 
 use crate::metrics::{self, MetricsRow};
@@ -108,6 +108,8 @@ pub struct Run {
     pub(crate) c: Counters,
     pub(crate) rows: Vec<MetricsRow>,
     pub(crate) best: Option<Best>,
+    /// Evaluation takes the training env's server over (real TORCS): restart the episode after it.
+    shares_server: bool,
     spec: EnvSpec,
     unit: Vec<Real>,
     encoded: Vec<Real>,
@@ -233,6 +235,7 @@ impl Run {
             c: Counters { need_reset: true, ..Counters::default() },
             rows: Vec::new(),
             best: None,
+            shares_server: factory.shares_server(),
         })
     }
 
@@ -261,8 +264,9 @@ impl Run {
     }
 
     /// Trains until `plan.steps`, recording every `plan.every` steps (and at the last step) and
-    /// checkpointing at each record. Stops early at a step boundary, with a checkpoint, when `stop`
-    /// is set or when `stop_at` steps are reached. `progress` gets the step count now and then.
+    /// checkpointing at each record. Stops early at a step boundary (an episode boundary if the
+    /// environment cannot save a running episode), with a checkpoint, when `stop` is set or when
+    /// `stop_at` steps are reached. `progress` gets the step count now and then.
     ///
     /// # Errors
     /// Any component's failure, or I/O.
@@ -276,7 +280,9 @@ impl Run {
         let wall0 = self.c.wall;
         let wall = |c: &mut Counters| c.wall = wall0 + started.elapsed().as_secs_f64();
         while self.c.step < self.plan.steps {
-            if stop.load(Ordering::Relaxed) || stop_at.is_some_and(|s| self.c.step >= s) {
+            if (stop.load(Ordering::Relaxed) || stop_at.is_some_and(|s| self.c.step >= s))
+                && self.can_stop_here()
+            {
                 wall(&mut self.c);
                 self.checkpoint()?;
                 return Ok(Outcome::Interrupted);
@@ -285,6 +291,10 @@ impl Run {
             if self.c.step % self.plan.every == 0 || self.c.step == self.plan.steps {
                 wall(&mut self.c);
                 self.record()?;
+                if self.shares_server && !self.c.need_reset {
+                    // The evaluation episodes took the server: the training race is gone.
+                    self.c.need_reset = true;
+                }
                 self.checkpoint()?;
             }
             if self.c.step % 1000 == 0 {
@@ -293,6 +303,14 @@ impl Run {
         }
         progress(self.c.step);
         Ok(Outcome::Finished)
+    }
+
+    /// A stop request is honoured between episodes, or mid-episode when the environment can save a
+    /// running episode (sim2d). TORCS cannot (`PersistError::NotResumable`): its run goes on to the
+    /// end of the episode, so that a stopped and resumed run equals an uninterrupted one.
+    fn can_stop_here(&self) -> bool {
+        self.c.need_reset
+            || !matches!(self.env.save_state(&mut std::io::sink()), Err(PersistError::NotResumable { .. }))
     }
 
     /// One step of Algorithm 1.

@@ -1,0 +1,125 @@
+//! torcs-sim end to end on the loopback SCR simulator (in-process, lockstep): outputs, Table 4
+//! report, determinism, stop-and-resume at an episode boundary.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+
+use runner::build::Built;
+use runner::metrics::{GENERALIZATION_HEADER, METRICS_HEADER};
+use runner::{EnvConfig, Experiment, Overrides, RunOptions, RunStatus, config, run_experiment, write_report};
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("artpilot-torcs-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// configs/torcs-sim.toml made tiny: 1 seed × 400 steps, records every 200, 100-step episodes,
+/// 3 test rows.
+fn tiny(out: &Path) -> Experiment {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/torcs-sim.toml");
+    let mut exp =
+        config::load(&path, &Overrides { seeds: Some(1), steps: Some(400), out: Some(out.into()) }).unwrap();
+    exp.eval.every = 200;
+    exp.eval.episodes = 2;
+    exp.eval.generalization_episodes = 1;
+    exp.agent.warmup_steps = 100;
+    exp.agent.replay_capacity = 1000;
+    let EnvConfig::Torcs(t) = &mut exp.env else { panic!("torcs-sim is a torcs experiment") };
+    t.train.max_steps = 100;
+    t.train.stuck_steps = 50;
+    t.test_runs = 3;
+    exp
+}
+
+fn run(exp: &Experiment, resume: bool, stop_at: Option<u64>) -> Vec<RunStatus> {
+    let built = Built::new(exp).unwrap();
+    let stop = AtomicBool::new(false);
+    let opts = RunOptions { jobs: 2, resume, stop: &stop, stop_at, progress: false };
+    run_experiment(exp, &built, &opts).unwrap().runs.into_iter().map(|(_, s)| s).collect()
+}
+
+fn without_wall(path: &Path) -> String {
+    let text = std::fs::read_to_string(path).unwrap();
+    text.lines().map(|l| l.rsplit_once(',').unwrap().0.to_string() + "\n").collect()
+}
+
+fn run_dirs(exp: &Experiment) -> Vec<PathBuf> {
+    runner::experiment::plans(exp).into_iter().map(|p| p.dir).collect()
+}
+
+fn same_results(a: &Experiment, b: &Experiment) {
+    for (da, db) in run_dirs(a).into_iter().zip(run_dirs(b)) {
+        assert_eq!(without_wall(&da.join("metrics.csv")), without_wall(&db.join("metrics.csv")), "{da:?}");
+        assert_eq!(
+            std::fs::read(da.join("generalization.csv")).unwrap(),
+            std::fs::read(db.join("generalization.csv")).unwrap(),
+            "{da:?}"
+        );
+    }
+}
+
+#[test]
+fn torcs_sim_end_to_end() {
+    let out = tmp("e2e");
+    let exp = tiny(&out);
+    assert!(run(&exp, false, None).iter().all(|s| *s == RunStatus::Finished));
+    let (report, files) = write_report(&exp, &Built::new(&exp).unwrap()).unwrap();
+    for f in &files {
+        assert!(std::fs::metadata(f).unwrap().len() > 0, "{}", f.display());
+    }
+    assert_eq!(run_dirs(&exp).len(), 3, "3 arms × 1 seed");
+    for dir in run_dirs(&exp) {
+        let m = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+        let mut lines = m.lines();
+        assert_eq!(lines.next(), Some(METRICS_HEADER));
+        let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+        assert_eq!(rows.iter().map(|r| r[0]).collect::<Vec<_>>(), ["200", "400"]);
+        // Episodes of at most 100 steps: at least 4 finished in 400 steps.
+        assert!(rows[1][5].parse::<u64>().unwrap() >= 4, "{m}");
+        let g = std::fs::read_to_string(dir.join("generalization.csv")).unwrap();
+        let mut lines = g.lines();
+        assert_eq!(lines.next(), Some(GENERALIZATION_HEADER));
+        let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+        // final + best × 3 test rows × 1 episode, on the test track.
+        assert_eq!(rows.len(), 2 * 3);
+        let layouts: Vec<&str> = rows.iter().map(|r| r[1]).collect();
+        assert_eq!(&layouts[..3], ["ruudskogen-like:1", "ruudskogen-like:2", "ruudskogen-like:3"]);
+        for r in &rows {
+            let steps: u64 = r[4].parse().unwrap();
+            assert!((1..=100).contains(&steps), "{r:?}");
+        }
+        assert!(!dir.join(runner::CHECKPOINT).exists());
+    }
+    let md = std::fs::read_to_string(out.join("torcs-sim/report.md")).unwrap();
+    assert!(md.contains("loopback kinematic simulator (a test peer), not TORCS"), "{md}");
+    assert!(md.contains("Table 4 shape"), "{md}");
+    assert!(md.contains("| 3 | ruudskogen-like:3 |"), "{md}");
+    // The paper's Table 4 beside ours: DDPG 1404.09, FARTDDPG 1643.67, curiosity 1638.22 (Avg).
+    assert!(md.contains("1404.09") && md.contains("1643.67") && md.contains("1638.22"), "{md}");
+    assert!(md.contains("1423.49"), "index 1 of the paper's DDPG column");
+    assert!(md.contains("Welch p vs DDPG"));
+    assert_eq!(report.reference.as_deref(), Some("DDPG"));
+    assert_eq!(report.layouts.len(), 3);
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn torcs_sim_same_seed_same_metrics_and_stop_resume_equals_whole() {
+    let (a, b, c) = (tmp("det-a"), tmp("det-b"), tmp("det-c"));
+    let (ea, eb, ec) = (tiny(&a), tiny(&b), tiny(&c));
+    run(&ea, false, None);
+    run(&eb, false, None);
+    same_results(&ea, &eb);
+    // Stop requested at step 150 (mid-episode, between records): the run goes on to the end of
+    // its episode (a live race cannot be saved), checkpoints there, and resumes bit-identically.
+    assert!(run(&ec, false, Some(150)).iter().all(|s| *s == RunStatus::Interrupted));
+    for dir in run_dirs(&ec) {
+        assert!(dir.join(runner::CHECKPOINT).exists());
+    }
+    assert!(run(&ec, true, None).iter().all(|s| *s == RunStatus::Finished));
+    same_results(&ea, &ec);
+    for d in [a, b, c] {
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+}
