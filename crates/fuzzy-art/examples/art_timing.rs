@@ -2,7 +2,7 @@
 //! mean time per call (a batch preempted by another process is slower, never faster), so the figure
 //! is close to what a quiet core gives even on a shared machine. Complements `benches/fuzzy_art.rs`.
 //!
-//! `cargo run --release -p fuzzy-art --example timing`
+//! `cargo run --release -p fuzzy-art --example art_timing`
 #![allow(clippy::print_stdout)]
 
 use std::hint::black_box;
