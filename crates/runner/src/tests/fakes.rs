@@ -20,6 +20,8 @@ pub(super) struct Log {
     pub transitions: Arc<Mutex<Vec<Tr>>>,
     pub learns: Arc<Mutex<usize>>,
     pub classifies: Arc<Mutex<usize>>,
+    /// The match value Grid reports while learning (default 0.5).
+    pub match_value: Arc<Mutex<Option<Real>>>,
 }
 
 /// An owned transition.
@@ -123,7 +125,8 @@ impl Clusterer for Grid {
         if created {
             self.seen.push(c);
         }
-        Ok(Resonance { category: c, match_value: 0.5, created, resonant: true })
+        let match_value = self.log.match_value.lock().unwrap().unwrap_or(0.5);
+        Ok(Resonance { category: c, match_value, created, resonant: true })
     }
     fn classify(&self, x: &[Real]) -> Result<Resonance, ClusterError> {
         *self.log.classifies.lock().unwrap() += 1;

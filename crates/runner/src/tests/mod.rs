@@ -75,6 +75,30 @@ fn algorithm1_feeds_prototypes_and_shaped_rewards() {
 }
 
 #[test]
+fn match_value_one_ulp_above_one_is_rounded_back_larger_is_an_error() {
+    let dir = tmp("pj");
+    let stop = AtomicBool::new(false);
+    // 1 + 1 ulp (f32 rounding in Fuzzy ART): treated as P_J = 1 → reward = external (eq. 11).
+    let log = Log::default();
+    *log.match_value.lock().unwrap() = Some(1.0 + f32::EPSILON);
+    let f = FakeFactory { log: log.clone(), kinds: vec![Kind::Curious] };
+    let mut run = Run::new(plan(&dir, 0, 7, 7), &f).unwrap();
+    run.train(&stop, None, &|_| {}).unwrap();
+    let rewards: Vec<rl_core::Real> = log.transitions.lock().unwrap().iter().map(|t| t.reward).collect();
+    assert_eq!(rewards, [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0]);
+    // Clearly outside [0, 1]: the shaper's error.
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let log = Log::default();
+    *log.match_value.lock().unwrap() = Some(1.01);
+    let f = FakeFactory { log, kinds: vec![Kind::Curious] };
+    let mut run = Run::new(plan(&dir, 0, 7, 7), &f).unwrap();
+    let e = run.train(&stop, None, &|_| {}).err().expect("P_J = 1.01 is refused").to_string();
+    assert!(e.contains("outside [0, 1]"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn plain_arm_uses_normalised_observation_and_external_reward() {
     let log = Log::default();
     let f = FakeFactory { log: log.clone(), kinds: vec![Kind::Plain] };
