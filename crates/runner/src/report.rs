@@ -321,6 +321,11 @@ pub fn markdown(r: &Report, exp: &Experiment) -> String {
                 n = r.layouts.len(),
                 g = r.generalization_episodes
             );
+            let _ = writeln!(
+                s,
+                "\"collisions\" below = episodes that ended terminally (damage, off the track, turned around \
+                 or stuck; reward −1), the rest were truncated at max_steps.\n"
+            );
             ("Table 4", "eq. 15")
         }
     };
@@ -468,7 +473,8 @@ pub fn markdown(r: &Report, exp: &Experiment) -> String {
                 .join(", ")
         );
     }
-    let _ = writeln!(s, "## Training (Figs. 4–6: mean over seeds, band = 95% CI of the mean)\n");
+    let figs = if matches!(exp.env, EnvConfig::Torcs(_)) { "Figs. 7–9" } else { "Figs. 4–6" };
+    let _ = writeln!(s, "## Training ({figs}: mean over seeds, band = 95% CI of the mean)\n");
     let _ = writeln!(
         s,
         "![avg_episode_reward](avg_episode_reward.svg)\n![q_loss](q_loss.svg)\n![policy_loss](policy_loss.svg)\n"
@@ -527,15 +533,30 @@ pub fn write_report(exp: &Experiment, factory: &dyn Factory) -> Result<(Report, 
         .map_err(|e| RunnerError::Results { path: js.clone(), message: e.to_string() })?;
     rl_core::io::write_atomic(&js, text.as_bytes()).map_err(|e| RunnerError::io(&js, e))?;
     let mut out = vec![md, js];
+    let torcs = matches!(exp.env, EnvConfig::Torcs(_));
     for (stem, title, y, s) in [
         (
             "avg_episode_reward",
-            "avg_episode_reward on the training layout (Fig. 4)",
+            if torcs {
+                "avg_episode_reward on the training track (Fig. 7)"
+            } else {
+                "avg_episode_reward on the training layout (Fig. 4)"
+            },
             "avg_episode_reward",
             series(&r, |a| &a.reward_curve),
         ),
-        ("q_loss", "q_loss (Fig. 5)", "q_loss", series(&r, |a| &a.q_loss_curve)),
-        ("policy_loss", "policy_loss (Fig. 6)", "policy_loss", series(&r, |a| &a.policy_loss_curve)),
+        (
+            "q_loss",
+            if torcs { "q_loss (Fig. 8)" } else { "q_loss (Fig. 5)" },
+            "q_loss",
+            series(&r, |a| &a.q_loss_curve),
+        ),
+        (
+            "policy_loss",
+            if torcs { "policy_loss (Fig. 9)" } else { "policy_loss (Fig. 6)" },
+            "policy_loss",
+            series(&r, |a| &a.policy_loss_curve),
+        ),
     ] {
         let p = dir.join(stem);
         plot::figure(&p, title, y, &s)?;

@@ -7,9 +7,9 @@
 //! from the same grid position, as in the paper's Table 4).
 //!
 //! Real servers (no `simulator`): one TORCS per UDP port, so every environment of the experiment
-//! shares one [`Slot`]; an environment that resets takes the slot over (dropping, and so killing,
+//! shares one server slot; an environment that resets takes the slot over (dropping, and so killing,
 //! the previous owner's TORCS child). The training episode in progress at a record is therefore cut
-//! by the evaluation episodes and restarted afterwards ([`TorcsBuilt::shares_server`]).
+//! by the evaluation episodes and restarted afterwards (`Factory::shares_server`).
 
 use std::io::{Read, Write};
 use std::sync::atomic::{AtomicU64, Ordering};

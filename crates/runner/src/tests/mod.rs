@@ -93,7 +93,7 @@ fn match_value_one_ulp_above_one_is_rounded_back_larger_is_an_error() {
     *log.match_value.lock().unwrap() = Some(1.01);
     let f = FakeFactory { log, kinds: vec![Kind::Curious] };
     let mut run = Run::new(plan(&dir, 0, 7, 7), &f).unwrap();
-    let e = run.train(&stop, None, &|_| {}).err().expect("P_J = 1.01 is refused").to_string();
+    let e = run.train(&stop, None, &|_| {}).expect_err("P_J = 1.01 is refused").to_string();
     assert!(e.contains("outside [0, 1]"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
