@@ -1,17 +1,13 @@
 //! quick-2d end to end on the real crates: outputs, determinism, kill-and-resume.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
 use runner::build::Built;
 use runner::metrics::{GENERALIZATION_HEADER, METRICS_HEADER};
 use runner::{Experiment, Overrides, RunOptions, RunStatus, config, run_experiment, write_report};
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("artpilot-e2e-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
+use crate::{run, run_dirs, tmp, without_wall};
 
 /// quick-2d, made smaller still: 2 seeds × 600 steps, records every 200 steps.
 fn quick(out: &Path) -> Experiment {
@@ -24,26 +20,9 @@ fn quick(out: &Path) -> Experiment {
     exp
 }
 
-fn run(exp: &Experiment, resume: bool, stop_at: Option<u64>) -> Vec<RunStatus> {
-    let built = Built::new(exp).unwrap();
-    let stop = AtomicBool::new(false);
-    let opts = RunOptions { jobs: 2, resume, stop: &stop, stop_at, progress: false };
-    run_experiment(exp, &built, &opts).unwrap().runs.into_iter().map(|(_, s)| s).collect()
-}
-
-/// metrics.csv without its wall_seconds column.
-fn metrics_without_wall(path: &Path) -> String {
-    let text = std::fs::read_to_string(path).unwrap();
-    text.lines().map(|l| l.rsplit_once(',').unwrap().0.to_string() + "\n").collect()
-}
-
-fn run_files(exp: &Experiment) -> Vec<PathBuf> {
-    runner::experiment::plans(exp).into_iter().map(|p| p.dir).collect()
-}
-
 #[test]
 fn quick_2d_end_to_end() {
-    let out = tmp("quick");
+    let out = tmp("e2e-quick");
     let exp = quick(&out);
     assert!(run(&exp, false, None).iter().all(|s| *s == RunStatus::Finished));
     let built = Built::new(&exp).unwrap();
@@ -52,7 +31,7 @@ fn quick_2d_end_to_end() {
         assert!(std::fs::metadata(f).unwrap().len() > 0, "{}", f.display());
     }
     let dir = out.join("quick-2d");
-    for run_dir in run_files(&exp) {
+    for run_dir in run_dirs(&exp) {
         let m = std::fs::read_to_string(run_dir.join("metrics.csv")).unwrap();
         let mut lines = m.lines();
         assert_eq!(lines.next(), Some(METRICS_HEADER));
@@ -105,15 +84,12 @@ fn quick_2d_end_to_end() {
 
 #[test]
 fn same_seed_same_metrics() {
-    let (a, b) = (tmp("det-a"), tmp("det-b"));
+    let (a, b) = (tmp("e2e-det-a"), tmp("e2e-det-b"));
     let (ea, eb) = (quick(&a), quick(&b));
     run(&ea, false, None);
     run(&eb, false, None);
-    for (da, db) in run_files(&ea).into_iter().zip(run_files(&eb)) {
-        assert_eq!(
-            metrics_without_wall(&da.join("metrics.csv")),
-            metrics_without_wall(&db.join("metrics.csv"))
-        );
+    for (da, db) in run_dirs(&ea).into_iter().zip(run_dirs(&eb)) {
+        assert_eq!(without_wall(&da.join("metrics.csv")), without_wall(&db.join("metrics.csv")));
         assert_eq!(
             std::fs::read(da.join("generalization.csv")).unwrap(),
             std::fs::read(db.join("generalization.csv")).unwrap()
@@ -125,7 +101,7 @@ fn same_seed_same_metrics() {
 
 #[test]
 fn kill_and_resume_equals_uninterrupted() {
-    let (a, b) = (tmp("res-a"), tmp("res-b"));
+    let (a, b) = (tmp("e2e-res-a"), tmp("e2e-res-b"));
     let (whole, part) = (quick(&a), quick(&b));
     run(&whole, false, None);
     // Stop at step 333 (mid-episode, between records), then again at 450, then finish.
@@ -137,11 +113,8 @@ fn kill_and_resume_equals_uninterrupted() {
     assert!(err.contains("--resume"), "{err}");
     assert!(run(&part, true, Some(450)).iter().all(|s| *s == RunStatus::Interrupted));
     assert!(run(&part, true, None).iter().all(|s| *s == RunStatus::Finished));
-    for (da, db) in run_files(&whole).into_iter().zip(run_files(&part)) {
-        assert_eq!(
-            metrics_without_wall(&da.join("metrics.csv")),
-            metrics_without_wall(&db.join("metrics.csv"))
-        );
+    for (da, db) in run_dirs(&whole).into_iter().zip(run_dirs(&part)) {
+        assert_eq!(without_wall(&da.join("metrics.csv")), without_wall(&db.join("metrics.csv")));
         assert_eq!(
             std::fs::read(da.join("generalization.csv")).unwrap(),
             std::fs::read(db.join("generalization.csv")).unwrap()
@@ -153,7 +126,7 @@ fn kill_and_resume_equals_uninterrupted() {
 
 #[test]
 fn ablation_without_ddpg_arm_compares_pairwise() {
-    let out = tmp("ablation");
+    let out = tmp("e2e-ablation");
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/ablation-vigilance.toml");
     let mut exp =
         config::load(&path, &Overrides { seeds: Some(2), steps: Some(200), out: Some(out.clone()) }).unwrap();

@@ -1,18 +1,13 @@
 //! torcs-sim end to end on the loopback SCR simulator (in-process, lockstep): outputs, Table 4
 //! report, determinism, stop-and-resume at an episode boundary.
 
-use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
+use std::path::Path;
 
 use runner::build::Built;
 use runner::metrics::{GENERALIZATION_HEADER, METRICS_HEADER};
-use runner::{EnvConfig, Experiment, Overrides, RunOptions, RunStatus, config, run_experiment, write_report};
+use runner::{EnvConfig, Experiment, Overrides, RunStatus, config, write_report};
 
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("artpilot-torcs-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
+use crate::{run, run_dirs, tmp, without_wall};
 
 /// configs/torcs-sim.toml made tiny: 1 seed × 400 steps, records every 200, 100-step episodes,
 /// 3 test rows.
@@ -32,22 +27,6 @@ fn tiny(out: &Path) -> Experiment {
     exp
 }
 
-fn run(exp: &Experiment, resume: bool, stop_at: Option<u64>) -> Vec<RunStatus> {
-    let built = Built::new(exp).unwrap();
-    let stop = AtomicBool::new(false);
-    let opts = RunOptions { jobs: 2, resume, stop: &stop, stop_at, progress: false };
-    run_experiment(exp, &built, &opts).unwrap().runs.into_iter().map(|(_, s)| s).collect()
-}
-
-fn without_wall(path: &Path) -> String {
-    let text = std::fs::read_to_string(path).unwrap();
-    text.lines().map(|l| l.rsplit_once(',').unwrap().0.to_string() + "\n").collect()
-}
-
-fn run_dirs(exp: &Experiment) -> Vec<PathBuf> {
-    runner::experiment::plans(exp).into_iter().map(|p| p.dir).collect()
-}
-
 fn same_results(a: &Experiment, b: &Experiment) {
     for (da, db) in run_dirs(a).into_iter().zip(run_dirs(b)) {
         assert_eq!(without_wall(&da.join("metrics.csv")), without_wall(&db.join("metrics.csv")), "{da:?}");
@@ -61,7 +40,7 @@ fn same_results(a: &Experiment, b: &Experiment) {
 
 #[test]
 fn torcs_sim_end_to_end() {
-    let out = tmp("e2e");
+    let out = tmp("torcs-e2e");
     let exp = tiny(&out);
     assert!(run(&exp, false, None).iter().all(|s| *s == RunStatus::Finished));
     let (report, files) = write_report(&exp, &Built::new(&exp).unwrap()).unwrap();
@@ -106,7 +85,7 @@ fn torcs_sim_end_to_end() {
 
 #[test]
 fn torcs_sim_same_seed_same_metrics_and_stop_resume_equals_whole() {
-    let (a, b, c) = (tmp("det-a"), tmp("det-b"), tmp("det-c"));
+    let (a, b, c) = (tmp("torcs-det-a"), tmp("torcs-det-b"), tmp("torcs-det-c"));
     let (ea, eb, ec) = (tiny(&a), tiny(&b), tiny(&c));
     run(&ea, false, None);
     run(&eb, false, None);
