@@ -6,7 +6,7 @@ mod shaper;
 
 pub use error::{CuriosityError, ParamsError};
 pub use params::{CuriosityParams, CuriosityValidParams, Weights};
-pub use shaper::{PrototypeCuriosity, RewardShaper, ShapeInput, Shaped, curiosity_distance};
+pub use shaper::{MATCH_ROUNDING, PrototypeCuriosity, RewardShaper, ShapeInput, Shaped, curiosity_distance};
 
 #[cfg(test)]
 mod tests;

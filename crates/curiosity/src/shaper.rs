@@ -96,6 +96,9 @@ impl PrototypeCuriosity {
     }
 }
 
+/// How far above 1 a match value may be and still be read as P_J = 1 (f32 rounding of |I ∧ w| / |I|).
+pub const MATCH_ROUNDING: f64 = 1e-5;
+
 impl RewardShaper for PrototypeCuriosity {
     fn shape(&mut self, input: ShapeInput<'_>) -> Result<Shaped, CuriosityError> {
         if !input.external.is_finite() {
@@ -105,17 +108,19 @@ impl RewardShaper for PrototypeCuriosity {
         if !p.is_finite() {
             return Err(CuriosityError::NonFinite { what: "match value", value: p });
         }
+        // A clusterer's f32 match |I ∧ w| / |I| can round to just above 1 (Fuzzy ART sums in f32):
+        // within MATCH_ROUNDING it is P_J = 1; anything further out is an error.
+        let p = if p > 1.0 && p <= 1.0 + MATCH_ROUNDING { 1.0 } else { p };
         if !(0.0..=1.0).contains(&p) {
             return Err(CuriosityError::MatchOutOfRange { value: p });
         }
         let raw = curiosity_distance(input.encoded, input.prototype)?;
         let p_ = self.params.params();
+        self.count += 1;
         let curiosity = if p_.normalise {
-            self.count += 1;
             self.mean_square += (raw * raw - self.mean_square) / self.count as f64;
             raw / (self.mean_square.sqrt() + p_.epsilon)
         } else {
-            self.count += 1;
             raw
         };
         let (eta, xi) = match p_.weights {

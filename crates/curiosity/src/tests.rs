@@ -146,3 +146,12 @@ fn send_sync() {
     is::<CuriosityParams>();
     let _boxed: Box<dyn RewardShaper> = Box::new(paper());
 }
+
+#[test]
+fn match_one_ulp_above_one_is_p_one_and_further_out_is_an_error() {
+    // 1 + 1 ulp in f32 (Fuzzy ART's f32 rounding): P_J = 1, so r = 1·r_ext + 0·C = r_ext exactly.
+    let above = f32::from_bits(1.0f32.to_bits() + 1);
+    let out = paper().shape(input(1.0, above)).unwrap();
+    assert_eq!((out.eta, out.xi, out.reward), (1.0, 0.0, 1.0));
+    assert!(matches!(paper().shape(input(1.0, 1.001)), Err(CuriosityError::MatchOutOfRange { .. })));
+}

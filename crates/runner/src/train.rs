@@ -357,13 +357,7 @@ impl Run {
         )?;
         self.c.obs_clipped += clipped as u64;
         let reward = match (&mut self.shaper, resonance) {
-            (Some(sh), Some(mut resonance)) => {
-                // Fuzzy ART's f32 match value |I ∧ w|/|I| can round to 1 + 1 ulp (SIMD sums in a
-                // different order): the curiosity shaper refuses anything above 1, so round back.
-                // Anything further out is still an error.
-                if resonance.match_value > 1.0 && resonance.match_value <= 1.0 + 1e-5 {
-                    resonance.match_value = 1.0;
-                }
+            (Some(sh), Some(resonance)) => {
                 sh.shape(ShapeInput {
                     external: st.reward,
                     resonance,
