@@ -331,7 +331,7 @@ impl Ddpg {
             check_net("weight", "actor", &self.actor, self.actor.params(), self.updates)?;
         }
         self.updates += 1;
-        Ok(Some(UpdateStats { q_loss, policy_loss }))
+        Ok(Some(UpdateStats::new(q_loss, Some(policy_loss))))
     }
 
     /// [`rl_core::Agent::observe`] with this crate's error.

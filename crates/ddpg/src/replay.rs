@@ -115,13 +115,15 @@ impl ReplayBuffer {
     pub fn push(&mut self, t: &Transition<'_>) -> Result<(), DdpgError> {
         check("state", t.state, self.state_dim)?;
         check("action", t.action, self.action_dim)?;
-        check("reward", &[t.reward], 1)?;
+        // Rewards are f64 up to here; the ring stores them as f32 like every other field.
+        let reward = t.reward as f32;
+        check("reward", &[reward], 1)?;
         check("next_state", t.next_state, self.state_dim)?;
         self.allocate();
         let (i, s, a) = (self.next, self.state_dim, self.action_dim);
         self.states[i * s..(i + 1) * s].copy_from_slice(t.state);
         self.actions[i * a..(i + 1) * a].copy_from_slice(t.action);
-        self.rewards[i] = t.reward;
+        self.rewards[i] = reward;
         self.next_states[i * s..(i + 1) * s].copy_from_slice(t.next_state);
         self.terminated[i] = if t.terminated { 1.0 } else { 0.0 };
         self.next = (i + 1) % self.capacity;
@@ -158,7 +160,7 @@ impl ReplayBuffer {
         Some(Transition {
             state: &self.states[i * s..(i + 1) * s],
             action: &self.actions[i * a..(i + 1) * a],
-            reward: self.rewards[i],
+            reward: f64::from(self.rewards[i]),
             next_state: &self.next_states[i * s..(i + 1) * s],
             terminated: self.terminated[i] != 0.0,
         })
@@ -243,7 +245,7 @@ mod tests {
     use rl_core::rng::stream;
 
     fn t<'a>(s: &'a [f32], a: &'a [f32], r: f32, s2: &'a [f32], term: bool) -> Transition<'a> {
-        Transition { state: s, action: a, reward: r, next_state: s2, terminated: term }
+        Transition { state: s, action: a, reward: f64::from(r), next_state: s2, terminated: term }
     }
 
     #[test]

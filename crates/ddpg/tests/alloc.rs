@@ -60,7 +60,7 @@ fn update_does_not_allocate_after_the_first_call() {
             let t = Transition {
                 state: &st,
                 action: &ac,
-                reward: rng.random(),
+                reward: f64::from(rng.random::<f32>()),
                 next_state: &st,
                 terminated: false,
             };

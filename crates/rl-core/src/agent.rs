@@ -20,21 +20,69 @@ pub struct Transition<'a> {
     pub state: &'a [Real],
     /// Action taken, in [-1, 1].
     pub action: &'a [Real],
-    /// Reward the agent learns from (shaped, for the curiosity arm).
-    pub reward: Real,
+    /// Reward the agent learns from (shaped, for the curiosity arm); f64 like [`crate::Step::reward`],
+    /// so rewards have one type from the environment to the agent (which may store it narrower).
+    pub reward: f64,
     /// State reached.
     pub next_state: &'a [Real],
     /// The step was a true end (no bootstrapping from `next_state`).
     pub terminated: bool,
 }
 
-/// Losses of one update (DESIGN §4: q_loss eq. 8, policy_loss = −mean Q(s, μ(s)), eq. 7).
+/// Losses of one update (q_loss eq. 8, policy_loss = −mean Q(s, μ(s)), eq. 7), plus named extras.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct UpdateStats {
-    /// Mean squared Bellman error of the critic.
+    /// Mean squared Bellman error of the critic (TD3: of the first critic).
     pub q_loss: f64,
-    /// Negative mean critic value of the policy's actions.
-    pub policy_loss: f64,
+    /// Negative mean critic value of the policy's actions; `None` when this update did not train
+    /// the actor (TD3's delayed actor updates).
+    pub policy_loss: Option<f64>,
+    /// Further named losses of this update (TD3: `q2_loss`), in a fixed order per agent.
+    pub extra: ExtraLosses,
+}
+
+impl UpdateStats {
+    /// Stats with a critic and an actor loss and no extras.
+    pub fn new(q_loss: f64, policy_loss: Option<f64>) -> Self {
+        Self { q_loss, policy_loss, extra: ExtraLosses::default() }
+    }
+}
+
+/// Up to [`ExtraLosses::CAPACITY`] named losses, stored inline (an update never allocates).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ExtraLosses {
+    items: [(&'static str, f64); ExtraLosses::CAPACITY],
+    len: usize,
+}
+
+impl ExtraLosses {
+    /// How many extra losses fit.
+    pub const CAPACITY: usize = 4;
+
+    /// Appends `name = value`.
+    ///
+    /// # Panics
+    /// When [`ExtraLosses::CAPACITY`] losses are already stored (a programming error of the agent).
+    pub fn push(&mut self, name: &'static str, value: f64) {
+        assert!(self.len < Self::CAPACITY, "ExtraLosses holds at most {} losses", Self::CAPACITY);
+        self.items[self.len] = (name, value);
+        self.len += 1;
+    }
+
+    /// The stored `(name, value)` pairs, in the order they were pushed.
+    pub fn iter(&self) -> impl Iterator<Item = (&'static str, f64)> + '_ {
+        self.items[..self.len].iter().copied()
+    }
+
+    /// Number of stored losses.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// No losses stored.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
 }
 
 /// A learning agent over continuous states and actions in [-1, 1].

@@ -7,7 +7,8 @@ use crate::{ClusterError, Persist, Real};
 pub struct Resonance {
     /// Winning category (0-based).
     pub category: usize,
-    /// Match value P_J of the winner (Fuzzy ART: |I ∧ w_J| / |I|), before learning.
+    /// Match value P_J of the winner (Fuzzy ART: |I ∧ w_J| / |I|), before learning; always in
+    /// [0, 1] (implementations guarantee the range, rounding included).
     pub match_value: Real,
     /// The category was committed by this input.
     pub created: bool,

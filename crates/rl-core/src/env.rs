@@ -9,6 +9,9 @@ pub struct StepInfo {
     pub collision: bool,
     /// Action components that were outside [-1, 1] and were clipped by the environment.
     pub action_clipped: u32,
+    /// The environment's backend (a simulator server) failed during this step: the episode was cut
+    /// short (`truncated`), and the next `reset` restarts the backend. Counted by the runner.
+    pub backend_restart: bool,
 }
 
 /// The result of one environment step.

@@ -9,7 +9,7 @@ pub mod persist;
 pub mod rng;
 mod spec;
 
-pub use agent::{Agent, Mode, Transition, UpdateStats};
+pub use agent::{Agent, ExtraLosses, Mode, Transition, UpdateStats};
 pub use cluster::{Clusterer, Resonance};
 pub use env::{Env, Step, StepInfo, check_action};
 pub use error::{AgentError, BoxError, ClusterError, EnvError, PersistError};

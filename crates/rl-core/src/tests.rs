@@ -36,7 +36,7 @@ impl Env for Line {
             reward: f64::from(a[0]),
             terminated: self.x.abs() > 5.0,
             truncated: false,
-            info: StepInfo { collision: false, action_clipped: clipped },
+            info: StepInfo { collision: false, action_clipped: clipped, backend_restart: false },
         })
     }
 }

@@ -82,6 +82,10 @@ pub(crate) struct Counters {
     pub q_sum: f64,
     pub p_sum: f64,
     pub n_updates: u64,
+    /// Updates that trained the actor (all of DDPG's; every `policy_delay`-th of TD3's).
+    pub n_policy: u64,
+    /// Backend (server) failures since the run started, each of which cut an episode short.
+    pub server_restarts: u64,
     pub wall: f64,
 }
 
@@ -373,7 +377,7 @@ impl Run {
             .observe(Transition {
                 state: &self.state,
                 action: &action,
-                reward: reward as Real,
+                reward,
                 next_state: &self.next_state,
                 terminated: st.terminated,
             })
@@ -384,7 +388,10 @@ impl Run {
             .map_err(|source| RunnerError::Agent { context: self.ctx("update"), source })?
         {
             self.c.q_sum += u.q_loss;
-            self.c.p_sum += u.policy_loss;
+            if let Some(p) = u.policy_loss {
+                self.c.p_sum += p;
+                self.c.n_policy += 1;
+            }
             self.c.n_updates += 1;
         }
         self.c.step += 1;
@@ -419,13 +426,13 @@ impl Run {
 
     fn record(&mut self) -> Result<(), RunnerError> {
         let reward = self.evaluate()?;
-        let n = self.c.n_updates;
-        let mean = |s: f64| if n == 0 { None } else { Some(s / n as f64) };
+        let (n, n_policy) = (self.c.n_updates, self.c.n_policy);
+        let mean = |s: f64, n: u64| if n == 0 { None } else { Some(s / n as f64) };
         let row = MetricsRow {
             step: self.c.step,
             avg_episode_reward: reward,
-            q_loss: mean(self.c.q_sum),
-            policy_loss: mean(self.c.p_sum),
+            q_loss: mean(self.c.q_sum, n),
+            policy_loss: mean(self.c.p_sum, n_policy),
             categories: self.clusterer.as_ref().map_or(0, |c| c.n_categories() as u64),
             episodes: self.c.episodes,
             obs_clipped: self.c.obs_clipped,
@@ -434,6 +441,7 @@ impl Run {
         self.c.q_sum = 0.0;
         self.c.p_sum = 0.0;
         self.c.n_updates = 0;
+        self.c.n_policy = 0;
         self.rows.push(row);
         metrics::write_metrics(&self.plan.dir.join("metrics.csv"), &self.rows)?;
         if self.best.is_none_or(|b| reward > b.reward) {

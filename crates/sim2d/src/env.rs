@@ -206,7 +206,7 @@ impl Env for Sim2d {
             reward,
             terminated,
             truncated,
-            info: StepInfo { collision: terminated, action_clipped: clipped },
+            info: StepInfo { collision: terminated, action_clipped: clipped, backend_restart: false },
         })
     }
 }

@@ -242,7 +242,7 @@ impl TorcsEnv {
         let client = self.client.as_mut().ok_or(EnvError::NotRunning)?;
         client.send_action(&controls)?;
         let msg = self.recv()?;
-        let info = |collision| StepInfo { collision, action_clipped: clipped };
+        let info = |collision| StepInfo { collision, action_clipped: clipped, backend_restart: false };
         match msg {
             ServerMessage::Sensors(s) => {
                 self.last = *s;

@@ -107,7 +107,7 @@ impl Env for Pendulum {
             reward: -cost,
             terminated: false,
             truncated,
-            info: StepInfo { collision: false, action_clipped: clipped },
+            info: StepInfo { collision: false, action_clipped: clipped, backend_restart: false },
         })
     }
 }
@@ -163,7 +163,7 @@ pub fn train(params: DdpgValidParams, steps: u64, seed: u64, eval_episodes: u64)
             .observe(Transition {
                 state: &obs,
                 action: &a,
-                reward: step.reward as Real,
+                reward: step.reward,
                 next_state: &step.obs,
                 terminated: step.terminated,
             })

@@ -28,7 +28,7 @@ pub(super) struct Log {
 #[derive(Clone, Debug, PartialEq)]
 pub(super) struct Tr {
     pub state: Vec<Real>,
-    pub reward: Real,
+    pub reward: f64,
     pub next_state: Vec<Real>,
     pub terminated: bool,
 }
@@ -79,7 +79,7 @@ impl Env for Line {
             reward: if collision { 0.0 } else { 1.0 },
             terminated: collision,
             truncated: false,
-            info: StepInfo { collision, action_clipped: 0 },
+            info: StepInfo { collision, action_clipped: 0, backend_restart: false },
         })
     }
 }
@@ -189,7 +189,7 @@ impl Agent for Recorder {
         }
         self.updates += 1;
         let k = self.updates as f64;
-        Ok(Some(UpdateStats { q_loss: k, policy_loss: -k }))
+        Ok(Some(UpdateStats::new(k, Some(-k))))
     }
     fn save(&self, dir: &Path) -> Result<(), AgentError> {
         std::fs::write(dir.join("model"), b"x").map_err(|e| AgentError::Backend(Box::new(e)))

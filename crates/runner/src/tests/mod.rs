@@ -55,7 +55,7 @@ fn algorithm1_feeds_prototypes_and_shaped_rewards() {
         let w = proto(k + 1);
         let c = (((u - w[0]) as f64).powi(2) + ((1.0 - u - w[1]) as f64).powi(2)).sqrt();
         let ext = if k == 6 { 0.0 } else { 1.0 };
-        assert!((f64::from(tr.reward) - (0.5 * ext + 0.5 * c)).abs() < 1e-6, "reward {k}: {}", tr.reward);
+        assert!((tr.reward - (0.5 * ext + 0.5 * c)).abs() < 1e-6, "reward {k}: {}", tr.reward);
         assert_eq!(tr.terminated, k == 6);
     }
     // Learning: 8 training observations (reset + 7 steps); evaluation only classifies.
@@ -84,7 +84,7 @@ fn match_value_one_ulp_above_one_is_rounded_back_larger_is_an_error() {
     let f = FakeFactory { log: log.clone(), kinds: vec![Kind::Curious] };
     let mut run = Run::new(plan(&dir, 0, 7, 7), &f).unwrap();
     run.train(&stop, None, &|_| {}).unwrap();
-    let rewards: Vec<rl_core::Real> = log.transitions.lock().unwrap().iter().map(|t| t.reward).collect();
+    let rewards: Vec<f64> = log.transitions.lock().unwrap().iter().map(|t| t.reward).collect();
     assert_eq!(rewards, [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0]);
     // Clearly outside [0, 1]: the shaper's error.
     let _ = std::fs::remove_dir_all(&dir);
