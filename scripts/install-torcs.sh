@@ -39,13 +39,13 @@ usage() { echo "usage: $0 PREFIX [SOURCE_DIR]" >&2; exit 2; }
 [ -n "$1" ] || usage
 
 START=$(date +%s)
-mkdir -p "$1" || die "cannot create prefix $1"
-PREFIX=$(cd "$1" && pwd)
 SOURCE_DIR=""
 if [ $# -eq 2 ]; then
     [ -d "$2" ] || die "SOURCE_DIR $2 is not a directory"
     SOURCE_DIR=$(cd "$2" && pwd)
 fi
+mkdir -p "$1" || die "cannot create prefix $1"
+PREFIX=$(cd "$1" && pwd)
 BUILD_ROOT=${TORCS_BUILD_DIR:-/tmp/torcs-build}
 SRC="$BUILD_ROOT/torcs-1.3.7"
 LOGS="$BUILD_ROOT/logs"
@@ -73,7 +73,7 @@ check_install() {
 }
 
 if [ -e "$STAMP" ] && [ "${TORCS_FORCE:-0}" != 1 ]; then
-    log "PREFIX already holds an install made by this script ($(cat "$STAMP")); checking it (TORCS_FORCE=1 to redo)"
+    log "PREFIX already holds an install made by this script ($(head -1 "$STAMP")); checking it (TORCS_FORCE=1 to redo)"
     check_install || die "existing install in $PREFIX is incomplete; rerun with TORCS_FORCE=1"
     log "nothing to do"
     exit 0
