@@ -4,7 +4,7 @@ use crate::error::ParseError;
 use crate::number::{push_fixed, push_g, push_int};
 use crate::sensors::{TRACK_SENSORS, for_each_group, lossy, parse_number, payload, to_int};
 
-/// The default 19 track-sensor angles (degrees) of DESIGN §7.
+/// The default 19 track-sensor angles (degrees) of docs/DESIGN.md §7.
 pub const DEFAULT_ANGLES: [f32; TRACK_SENSORS] =
     [-90., -75., -60., -45., -30., -20., -15., -10., -5., 0., 5., 10., 15., 20., 30., 45., 60., 75., 90.];
 

@@ -46,10 +46,10 @@ impl Identify {
 
     /// Advances the machine: `elapsed` since the start, and the datagram just received, if any.
     pub fn poll(&mut self, elapsed: Duration, received: Option<&[u8]>) -> IdentifyStep {
-        if let Some(d) = received {
-            if matches!(classify_special(d), Ok(Some(ServerMessage::Identified))) {
-                return IdentifyStep::Identified;
-            }
+        if let Some(d) = received
+            && matches!(classify_special(d), Ok(Some(ServerMessage::Identified)))
+        {
+            return IdentifyStep::Identified;
         }
         if elapsed >= self.deadline {
             return IdentifyStep::TimedOut;
@@ -190,6 +190,7 @@ impl ScrClient {
                         addr: self.addr.to_string(),
                         waited: start.elapsed(),
                         attempts: machine.attempts(),
+                        output: crate::output::ServerOutput::default(),
                     });
                 }
                 IdentifyStep::Send => match self.send(&init, "SCR(init)") {

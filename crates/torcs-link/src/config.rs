@@ -37,9 +37,13 @@ pub struct LaunchConfig {
     /// Working directory (default: the current one).
     #[serde(default)]
     pub cwd: Option<PathBuf>,
+    /// File that receives the server's stdout and stderr (appended; rotated to `<log>.1` at 1 MiB).
+    /// Unset: only the last 20 lines are kept in memory (they are quoted in errors either way).
+    #[serde(default)]
+    pub log: Option<PathBuf>,
 }
 
-/// Unchecked configuration of [`crate::TorcsEnv`] (TOML `[env.torcs]`); defaults are DESIGN §7's.
+/// Unchecked configuration of [`crate::TorcsEnv`] (TOML `[env.torcs]`); defaults are docs/DESIGN.md §7's.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TorcsConfig {
@@ -59,7 +63,8 @@ pub struct TorcsConfig {
     pub relaunch_every: Option<NonZeroU32>,
     /// Deadline for `***identified***` (ms).
     pub identify_timeout_ms: u64,
-    /// Interval between `SCR(init …)` resends (ms; 1,000 in the SCR client).
+    /// Interval between `SCR(init …)` resends (ms; 1,000 in the SCR client, 50 here: TORCS binds
+    /// its port ~60 ms after start, and the first `SCR(init …)` usually goes out before that).
     pub identify_resend_ms: u64,
     /// Deadline for each sensor message (ms).
     pub step_timeout_ms: u64,
@@ -73,6 +78,14 @@ pub struct TorcsConfig {
     pub stuck_distance_m: f32,
     /// Run the loopback simulator in-process (test peer) instead of connecting to `host:port`.
     pub simulator: Option<SimConfig>,
+    /// Server failures in a row (a failed step, then failed relaunches/identifications in `reset`)
+    /// after which `reset` returns the error instead of trying again (>= 1).
+    pub max_consecutive_failures: u32,
+    /// Seeded test perturbation: after `reset(Some(seed))`, the first this many steps add
+    /// U(−`perturb_steer`, +`perturb_steer`) to the steer command (0 = off).
+    pub perturb_steps: u32,
+    /// Half-width of the steer perturbation (in [0, 1]).
+    pub perturb_steer: f32,
 }
 
 impl Default for TorcsConfig {
@@ -86,13 +99,16 @@ impl Default for TorcsConfig {
             reset: Reset::Meta,
             relaunch_every: None,
             identify_timeout_ms: 30_000,
-            identify_resend_ms: 1_000,
+            identify_resend_ms: 50,
             step_timeout_ms: 5_000,
             restart_timeout_ms: 5_000,
             max_steps: 10_000,
             stuck_steps: 2_000,
             stuck_distance_m: 10.0,
             simulator: None,
+            max_consecutive_failures: 3,
+            perturb_steps: 0,
+            perturb_steer: 0.0,
         }
     }
 }
@@ -171,6 +187,17 @@ impl TorcsConfig {
         self.simulator = v;
         self
     }
+    /// Sets `max_consecutive_failures`.
+    pub fn max_consecutive_failures(mut self, v: u32) -> Self {
+        self.max_consecutive_failures = v;
+        self
+    }
+    /// Sets `perturb_steps` and `perturb_steer`.
+    pub fn perturb(mut self, steps: u32, steer: f32) -> Self {
+        self.perturb_steps = steps;
+        self.perturb_steer = steer;
+        self
+    }
 
     /// Validates every field.
     ///
@@ -229,14 +256,21 @@ impl TorcsConfig {
             self.stuck_distance_m.is_finite() && self.stuck_distance_m >= 0.0,
             self.stuck_distance_m,
         )?;
-        if let Some(l) = &self.launch {
-            if l.program.as_os_str().is_empty() {
-                return Err(ParamsError::BadText {
-                    field: "launch.program",
-                    allowed: "a program path or name",
-                    value: String::new(),
-                });
-            }
+        range(
+            "max_consecutive_failures",
+            "1..=1000",
+            (1..=1000).contains(&self.max_consecutive_failures),
+            self.max_consecutive_failures,
+        )?;
+        range("perturb_steer", "[0, 1]", (0.0..=1.0).contains(&self.perturb_steer), self.perturb_steer)?;
+        if let Some(l) = &self.launch
+            && l.program.as_os_str().is_empty()
+        {
+            return Err(ParamsError::BadText {
+                field: "launch.program",
+                allowed: "a program path or name",
+                value: String::new(),
+            });
         }
         if self.reset == Reset::Relaunch && self.launch.is_none() {
             return Err(ParamsError::Inconsistent {
@@ -299,6 +333,23 @@ mod tests {
         assert!(matches!(e, ParamsError::OutOfRange { field: "port", .. }));
         let e = TorcsConfig::default().timeouts_ms(0, 1, 1).check().unwrap_err();
         assert!(matches!(e, ParamsError::OutOfRange { field: "identify_timeout_ms", .. }));
+        let e = TorcsConfig::default().max_consecutive_failures(0).check().unwrap_err();
+        assert_eq!(
+            e,
+            ParamsError::OutOfRange {
+                field: "max_consecutive_failures",
+                allowed: "1..=1000",
+                value: "0".into()
+            }
+        );
+        let e = TorcsConfig::default().perturb(10, 1.5).check().unwrap_err();
+        assert_eq!(
+            e,
+            ParamsError::OutOfRange { field: "perturb_steer", allowed: "[0, 1]", value: "1.5".into() }
+        );
+        let e = TorcsConfig::default().perturb(10, f32::NAN).check().unwrap_err();
+        assert!(matches!(e, ParamsError::OutOfRange { field: "perturb_steer", .. }));
+        assert!(TorcsConfig::default().perturb(10, 1.0).check().is_ok());
     }
 
     #[test]
@@ -315,7 +366,13 @@ mod tests {
         assert!(matches!(e, ParamsError::Inconsistent { field: "reset", .. }));
         let e = TorcsConfig::default().relaunch_every(NonZeroU32::new(3)).check().unwrap_err();
         assert!(matches!(e, ParamsError::Inconsistent { field: "relaunch_every", .. }));
-        let launch = LaunchConfig { program: "torcs".into(), args: vec![], env: BTreeMap::new(), cwd: None };
+        let launch = LaunchConfig {
+            program: "torcs".into(),
+            args: vec![],
+            env: BTreeMap::new(),
+            cwd: None,
+            log: None,
+        };
         let e = TorcsConfig::default()
             .launch(Some(launch))
             .simulator(Some(SimConfig::default()))
@@ -344,12 +401,21 @@ mod tests {
             program = "/usr/local/bin/torcs"
             args = ["-r", "/abs/race-alpine-1.xml"]
             cwd = "/usr/local/share/games/torcs"
+            log = "/tmp/run/server.log"
             [launch.env]
             LD_LIBRARY_PATH = "/usr/local/lib/torcs/lib"
         "#;
         let c: TorcsConfig = toml::from_str(text).unwrap();
         assert_eq!(c.reset, Reset::Relaunch);
         assert_eq!(c.launch.as_ref().unwrap().args[1], "/abs/race-alpine-1.xml");
+        assert_eq!(
+            c.launch.as_ref().unwrap().log.as_deref(),
+            Some(std::path::Path::new("/tmp/run/server.log"))
+        );
+        assert_eq!(
+            (c.max_consecutive_failures, c.perturb_steps, c.perturb_steer, c.identify_resend_ms),
+            (3, 0, 0.0, 50)
+        );
         assert!(c.clone().check().is_ok());
         let sim: TorcsConfig = toml::from_str(
             "max_steps = 100\n[simulator]\ntrack = \"ruudskogen-like\"\nmode = \"timed\"\nseed = 4\n",

@@ -4,6 +4,8 @@ use std::io::{Read, Write};
 use std::net::SocketAddr;
 use std::time::Duration;
 
+use rand::RngExt;
+use rl_core::rng::RlRng;
 use rl_core::{Env, EnvError, EnvSpec, Persist, PersistError, Real, Step, StepInfo, check_action};
 
 use crate::action::Action;
@@ -18,7 +20,7 @@ use crate::sensors::{Sensors, ServerMessage};
 use crate::sim::SimHandle;
 
 const STATE_TAG: &[u8; 8] = b"TORCSENV";
-const STATE_VERSION: u32 = 1;
+const STATE_VERSION: u32 = 2;
 
 /// Where the server stands between episodes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -31,12 +33,21 @@ enum Link {
     AwaitingIdentify,
 }
 
-/// TORCS (or the loopback simulator) as an [`rl_core::Env`] (DESIGN §7).
+/// The seeded steer perturbation of the current episode.
+#[derive(Debug)]
+struct Perturb {
+    rng: RlRng,
+    left: u32,
+    steer: f32,
+}
+
+/// TORCS (or the loopback simulator) as an [`rl_core::Env`] (docs/DESIGN.md §7).
 ///
 /// Observation (29) and action (3) as in [`crate::episode`]; reward eq. 15; terminated with −1 on
-/// collision, leaving the track, turning around or getting stuck; truncated at `max_steps` or
-/// `***shutdown***`. `reset(Some(seed))` seeds the start jitter of an in-process simulator's next
-/// race; with a real server the seed is ignored (SCR cannot seed TORCS).
+/// collision, leaving the track, turning around or getting stuck; truncated at `max_steps`,
+/// `***shutdown***`, or a server failure (with `StepInfo::backend_restart`; the next `reset`
+/// restarts the server). `reset(Some(seed))` seeds the start jitter of an in-process simulator's
+/// next race and the steer perturbation (`perturb_steps`); SCR cannot seed TORCS itself.
 #[derive(Debug)]
 pub struct TorcsEnv {
     cfg: TorcsConfig,
@@ -55,6 +66,11 @@ pub struct TorcsEnv {
     episodes: u64,
     since_launch: u32,
     launches: u64,
+    needs_relaunch: bool,
+    failures: u32,
+    server_restarts: u64,
+    last_failure: Option<String>,
+    perturb: Option<Perturb>,
 }
 
 fn ms(v: u64) -> Duration {
@@ -98,6 +114,11 @@ impl TorcsEnv {
             episodes: 0,
             since_launch: 0,
             launches: 0,
+            needs_relaunch: false,
+            failures: 0,
+            server_restarts: 0,
+            last_failure: None,
+            perturb: None,
         })
     }
 
@@ -136,6 +157,71 @@ impl TorcsEnv {
         self.process.as_ref().map(ServerProcess::id)
     }
 
+    /// Process group id of the launched server (it and everything it started), if one runs.
+    pub fn server_pgid(&self) -> Option<i32> {
+        self.process.as_ref().map(ServerProcess::pgid)
+    }
+
+    /// The launched server's last output lines (empty without a launch).
+    pub fn server_output(&self) -> crate::output::ServerOutput {
+        self.process.as_ref().map(ServerProcess::output).unwrap_or_default()
+    }
+
+    /// Restarts after a server failure so far: every relaunch or re-identification attempted by
+    /// `reset` because the previous step or attempt failed (checkpointed).
+    pub fn server_restarts(&self) -> u64 {
+        self.server_restarts
+    }
+
+    /// Server failures in a row so far (0 after a successful episode start).
+    pub fn consecutive_failures(&self) -> u32 {
+        self.failures
+    }
+
+    /// The last server failure, as text (kept until the next one).
+    pub fn last_failure(&self) -> Option<&str> {
+        self.last_failure.as_deref()
+    }
+
+    /// Ends the launched server's whole process group now (the next `reset` launches it again).
+    pub fn kill_server(&mut self) {
+        self.client = None;
+        self.running = false;
+        self.link = Link::Down;
+        if let Some(mut p) = self.process.take() {
+            p.kill();
+        }
+    }
+
+    /// Marks the link down after a failure; a launched server's group is ended now (its output
+    /// stays readable) and relaunched by the next reset.
+    fn go_down(&mut self) {
+        self.running = false;
+        self.link = Link::Down;
+        self.client = None;
+        if self.cfg.launch.is_some() {
+            self.needs_relaunch = true;
+            if let Some(p) = self.process.as_mut() {
+                p.kill();
+            }
+        }
+    }
+
+    fn record_failure(&mut self, e: &TorcsError) {
+        self.failures = self.failures.saturating_add(1);
+        self.last_failure = Some(e.to_string());
+    }
+
+    /// Adds the launched server's output to an identification timeout.
+    fn annotate(&self, e: TorcsError) -> TorcsError {
+        match e {
+            TorcsError::IdentifyTimeout { addr, waited, attempts, output } if output.is_empty() => {
+                TorcsError::IdentifyTimeout { addr, waited, attempts, output: self.server_output() }
+            }
+            other => other,
+        }
+    }
+
     /// Stale messages the client skipped to answer only the newest.
     pub fn dropped_messages(&self) -> u64 {
         self.client.as_ref().map_or(0, ScrClient::dropped)
@@ -149,9 +235,10 @@ impl TorcsEnv {
         if let Some(mut p) = self.process.take() {
             p.kill();
         }
-        self.process = Some(ServerProcess::spawn(&launch)?);
+        self.process = Some(ServerProcess::spawn(&launch, Some(self.port))?);
         self.launches += 1;
         self.since_launch = 0;
+        self.needs_relaunch = false;
         Ok(())
     }
 
@@ -163,13 +250,14 @@ impl TorcsEnv {
         let (client, process) = (self.client.as_mut(), &mut self.process);
         let client = client.ok_or_else(|| TorcsError::Sim("no client".into()))?;
         let mut alive = || process.as_mut().map_or(Ok(()), ServerProcess::check_alive);
-        client.identify(
+        let r = client.identify(
             &cfg.client_id,
             &cfg.angles,
             ms(cfg.identify_resend_ms),
             ms(cfg.identify_timeout_ms),
             &mut alive,
-        )?;
+        );
+        r.map_err(|e| self.annotate(e))?;
         self.link = Link::Racing;
         Ok(())
     }
@@ -185,6 +273,7 @@ impl TorcsEnv {
     fn start_race(&mut self) -> Result<Vec<Real>, TorcsError> {
         let relaunch_due = self.cfg.launch.is_some()
             && (self.process.is_none()
+                || self.needs_relaunch
                 || self.process.as_mut().is_some_and(|p| p.check_alive().is_err())
                 || self.cfg.reset == Reset::Relaunch && self.episodes > 0
                 || self.cfg.relaunch_every.is_some_and(|n| self.since_launch >= n.get()));
@@ -235,11 +324,16 @@ impl TorcsEnv {
         Ok(self.last_obs.clone())
     }
 
-    fn do_step(&mut self, action: &[Real]) -> Result<Step, EnvError> {
-        let mut a = [0.0; ACT_DIM];
-        let clipped = check_action(action, ACT_DIM, &mut a)?;
-        let controls = map_action(&a, &self.last);
-        let client = self.client.as_mut().ok_or(EnvError::NotRunning)?;
+    /// Sends the controls for agent action `a` and receives the next message.
+    fn exchange(&mut self, a: &[Real; ACT_DIM], clipped: u32) -> Result<Step, TorcsError> {
+        let mut controls = map_action(a, &self.last);
+        if let Some(p) = self.perturb.as_mut().filter(|p| p.left > 0) {
+            p.left -= 1;
+            let d: f32 = p.rng.random_range(-p.steer..=p.steer);
+            // The SCR steer command is in [−1, 1]; the perturbed command is kept there.
+            controls.steer = (controls.steer + d).clamp(-1.0, 1.0);
+        }
+        let client = self.client.as_mut().ok_or_else(|| TorcsError::Sim("no client".into()))?;
         client.send_action(&controls)?;
         let msg = self.recv()?;
         let info = |collision| StepInfo { collision, action_clipped: clipped, backend_restart: false };
@@ -274,7 +368,7 @@ impl TorcsEnv {
                 })
             }
             ServerMessage::Identified => {
-                Err(TorcsError::Protocol { got: "***identified***", while_doing: "stepping" }.into())
+                Err(TorcsError::Protocol { got: "***identified***", while_doing: "stepping" })
             }
         }
     }
@@ -287,19 +381,38 @@ impl Env for TorcsEnv {
 
     fn reset(&mut self, seed: Option<u64>) -> Result<Vec<Real>, EnvError> {
         self.running = false;
-        if let (Some(seed), Some(sim)) = (seed, &self.sim) {
-            sim.control().seed_next_race(seed);
-        }
         self.last_end = None;
-        match self.start_race() {
-            Ok(obs) => {
-                self.running = true;
-                Ok(obs)
+        self.perturb = match seed {
+            Some(seed) if self.cfg.perturb_steps > 0 && self.cfg.perturb_steer > 0.0 => Some(Perturb {
+                rng: rl_core::rng::stream(seed, "torcs.perturb"),
+                left: self.cfg.perturb_steps,
+                steer: self.cfg.perturb_steer,
+            }),
+            _ => None,
+        };
+        loop {
+            if let (Some(seed), Some(sim)) = (seed, &self.sim) {
+                sim.control().seed_next_race(seed);
             }
-            Err(e) => {
-                self.link = Link::Down;
-                self.client = None;
-                Err(e.into())
+            if self.failures > 0 {
+                self.server_restarts += 1;
+            }
+            match self.start_race() {
+                Ok(obs) => {
+                    self.failures = 0;
+                    self.running = true;
+                    return Ok(obs);
+                }
+                Err(e) => {
+                    self.go_down();
+                    if !e.is_server_failure() {
+                        return Err(e.into());
+                    }
+                    self.record_failure(&e);
+                    if self.failures >= self.cfg.max_consecutive_failures {
+                        return Err(e.into());
+                    }
+                }
             }
         }
     }
@@ -308,21 +421,35 @@ impl Env for TorcsEnv {
         if !self.running {
             return Err(EnvError::NotRunning);
         }
-        let r = self.do_step(action);
-        if let Err(e) = &r {
-            if !matches!(e, EnvError::ActionLength { .. } | EnvError::ActionNan { .. }) {
-                self.running = false;
-                self.link = Link::Down;
-                self.client = None;
+        let mut a = [0.0; ACT_DIM];
+        let clipped = check_action(action, ACT_DIM, &mut a)?;
+        match self.exchange(&a, clipped) {
+            Ok(step) => Ok(step),
+            Err(e) if e.is_server_failure() => {
+                // A crash is an event: truncate the episode; the next reset restarts the server.
+                self.go_down();
+                self.record_failure(&e);
+                self.last_end = Some(EpisodeEnd::ServerFailure);
+                Ok(Step {
+                    obs: self.last_obs.clone(),
+                    reward: 0.0,
+                    terminated: false,
+                    truncated: true,
+                    info: StepInfo { collision: false, action_clipped: clipped, backend_restart: true },
+                })
+            }
+            Err(e) => {
+                self.go_down();
+                Err(e.into())
             }
         }
-        r
     }
 }
 
 impl Persist for TorcsEnv {
-    /// Between episodes: the episode and relaunch counters (they decide when to relaunch) and the
-    /// in-process simulator's race counter (it decides the next start jitter).
+    /// Between episodes: the episode and relaunch counters (they decide when to relaunch), the
+    /// in-process simulator's race counter (it decides the next start jitter), the server-restart
+    /// counter and the count of failures in a row.
     /// Mid-episode: [`PersistError::NotResumable`] (a live race cannot be captured).
     fn save_state(&self, w: &mut dyn Write) -> Result<(), PersistError> {
         if self.running {
@@ -332,6 +459,8 @@ impl Persist for TorcsEnv {
         rl_core::persist::write_u64(w, self.episodes)?;
         rl_core::persist::write_u64(w, u64::from(self.since_launch))?;
         rl_core::persist::write_u64(w, self.sim.as_ref().map_or(0, |s| s.control().races()))?;
+        rl_core::persist::write_u64(w, self.server_restarts)?;
+        rl_core::persist::write_u64(w, u64::from(self.failures))?;
         Ok(())
     }
 
@@ -340,6 +469,12 @@ impl Persist for TorcsEnv {
         let episodes = rl_core::persist::read_u64(r)?;
         let since = rl_core::persist::read_u64(r)?;
         let races = rl_core::persist::read_u64(r)?;
+        let restarts = rl_core::persist::read_u64(r)?;
+        let failures = rl_core::persist::read_u64(r)?;
+        let failures = u32::try_from(failures).map_err(|_| PersistError::Format {
+            what: "TorcsEnv",
+            detail: format!("consecutive failures {failures}"),
+        })?;
         if let Some(sim) = &self.sim {
             sim.control().set_races(races);
         }
@@ -348,6 +483,8 @@ impl Persist for TorcsEnv {
             what: "TorcsEnv",
             detail: format!("since_launch {since}"),
         })?;
+        self.server_restarts = restarts;
+        self.failures = failures;
         self.running = false;
         Ok(())
     }

@@ -1,4 +1,4 @@
-//! Pure episode logic of DESIGN §7: observation, action mapping, automatic gear, reward eq. 15 and
+//! Pure episode logic of docs/DESIGN.md §7: observation, action mapping, automatic gear, reward eq. 15 and
 //! the terminations.
 
 use rl_core::Real;
@@ -120,12 +120,14 @@ pub enum EpisodeEnd {
     MaxSteps,
     /// The server sent `***shutdown***` (or restarted on its own): truncated.
     Shutdown,
+    /// The server died, hung or vanished mid-episode: truncated (`StepInfo::backend_restart`).
+    ServerFailure,
 }
 
 impl EpisodeEnd {
     /// `true` for the true ends (reward −1, no bootstrapping, `StepInfo::collision`).
     pub fn is_terminal(self) -> bool {
-        !matches!(self, Self::MaxSteps | Self::Shutdown)
+        !matches!(self, Self::MaxSteps | Self::Shutdown | Self::ServerFailure)
     }
 }
 

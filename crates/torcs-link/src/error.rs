@@ -2,6 +2,8 @@
 
 use std::time::Duration;
 
+use crate::output::ServerOutput;
+
 /// A datagram that is not a well-formed SCR message.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -124,7 +126,7 @@ pub enum TorcsError {
         source: std::io::Error,
     },
     /// The server never answered the identification.
-    #[error("no ***identified*** from {addr} within {waited:?} ({attempts} SCR(init) sent)")]
+    #[error("no ***identified*** from {addr} within {waited:?} ({attempts} SCR(init) sent){output}")]
     IdentifyTimeout {
         /// Server address.
         addr: String,
@@ -132,6 +134,8 @@ pub enum TorcsError {
         waited: Duration,
         /// Identification messages sent.
         attempts: u32,
+        /// The launched server's last output (empty without a launch).
+        output: ServerOutput,
     },
     /// The server stopped sending sensor messages.
     #[error("no message from the server at {addr} within {waited:?} (it hangs or is gone)")]
@@ -156,12 +160,24 @@ pub enum TorcsError {
         addr: String,
     },
     /// The launched server process exited.
-    #[error("the server process {program} exited: {status}")]
+    #[error("the server process {program} exited: {status}{output}")]
     ServerExited {
         /// Program launched.
         program: String,
         /// Its exit status.
         status: String,
+        /// Its last output.
+        output: ServerOutput,
+    },
+    /// The server's UDP port stayed in use (another server, or a leftover of a killed one, holds it).
+    #[error(
+        "UDP port {port} is still in use after {waited:?} (another server or a leftover process holds it: `ss -uanp | grep :{port}`)"
+    )]
+    PortBusy {
+        /// The port.
+        port: u16,
+        /// Time waited.
+        waited: Duration,
     },
     /// The server process could not be started.
     #[error("cannot launch {program}: {source}")]
@@ -188,6 +204,22 @@ pub enum TorcsError {
 }
 
 impl TorcsError {
+    /// `true` for the failures of a server that died, hung or vanished (the environment truncates the
+    /// episode and restarts the server): exited, step/identify/restart timeouts, gone, a busy port
+    /// and socket errors. Parse and protocol errors (bugs), launch and simulator errors are not.
+    pub fn is_server_failure(&self) -> bool {
+        matches!(
+            self,
+            Self::ServerExited { .. }
+                | Self::StepTimeout { .. }
+                | Self::IdentifyTimeout { .. }
+                | Self::RestartTimeout { .. }
+                | Self::ServerGone { .. }
+                | Self::PortBusy { .. }
+                | Self::Io { .. }
+        )
+    }
+
     pub(crate) fn io(context: impl Into<String>, source: std::io::Error) -> Self {
         Self::Io { context: context.into(), source }
     }

@@ -7,7 +7,9 @@ mod env;
 pub mod episode;
 mod error;
 pub mod number;
-mod process;
+mod output;
+pub mod process;
+mod race;
 mod sensors;
 pub mod sim;
 
@@ -17,7 +19,11 @@ pub use config::{LaunchConfig, Reset, TorcsConfig, ValidTorcsConfig};
 pub use env::TorcsEnv;
 pub use episode::{EpisodeEnd, EpisodeTracker, Outcome};
 pub use error::{ParamsError, ParseError, TorcsError};
-pub use process::ServerProcess;
+pub use output::{LOG_MAX_BYTES, ServerOutput, TAIL_LINES};
+pub use process::{ServerProcess, group_alive, port_is_free, wait_port_free};
+pub use race::{
+    RaceFileError, SCR_BASE_PORT, SCR_MAX_INDEX, race_file_for_index, scr_port, write_race_file_for_index,
+};
 pub use sensors::{
     FOCUS_SENSORS, IDENTIFIED, OPPONENT_SENSORS, RESTART, SHUTDOWN, Sensors, ServerMessage, TRACK_SENSORS,
     WHEELS, classify_special, parse_sensors, parse_server_message, payload, push_sensors,

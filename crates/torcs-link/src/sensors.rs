@@ -13,7 +13,7 @@ pub const FOCUS_SENSORS: usize = 5;
 /// Number of wheels.
 pub const WHEELS: usize = 4;
 
-/// One sensor message of the SCR server (DESIGN §7), every field it sends; units as the server's.
+/// One sensor message of the SCR server (docs/DESIGN.md §7), every field it sends; units as the server's.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Sensors {
     /// Angle between the car's heading and the track axis (rad, positive = car points right of it).

@@ -20,6 +20,7 @@ fn launch(port: u16, extra: &[&str]) -> LaunchConfig {
         args,
         env: [("SCR_SIM_TEST".to_string(), "1".to_string())].into(),
         cwd: Some(std::env::temp_dir()),
+        log: None,
     }
 }
 
@@ -70,16 +71,26 @@ fn meta_strategy_relaunches_every_n_episodes() {
 }
 
 #[test]
-fn meta_against_a_server_that_dies_on_meta_fails_in_time() {
+fn meta_against_a_server_that_dies_on_meta_recovers_by_relaunching() {
     let port = free_port();
     let c = cfg(port, launch(port, &["--on-meta", "exit"])).check().unwrap();
     let mut env = TorcsEnv::new(c).unwrap();
     run_episode(&mut env);
     let t = Instant::now();
-    let err = env.reset(None).unwrap_err().to_string();
+    // meta 1 kills the server; the reset notices (exited / gone / no ***restart***), counts one
+    // failure, relaunches and identifies.
+    run_episode(&mut env);
     assert!(t.elapsed() < Duration::from_millis(4_000), "{:?}", t.elapsed());
+    assert_eq!((env.launches(), env.server_restarts(), env.consecutive_failures()), (2, 1, 0));
+    let why = env.last_failure().unwrap();
+    assert!(why.contains("exited") || why.contains("restart") || why.contains("gone"), "{why}");
+    drop(env);
+    // With at most one failure in a row, the same reset gives up with the error.
+    let c = cfg(port, launch(port, &["--on-meta", "exit"])).max_consecutive_failures(1).check().unwrap();
+    let mut env = TorcsEnv::new(c).unwrap();
+    run_episode(&mut env);
+    let err = env.reset(None).unwrap_err().to_string();
     assert!(err.contains("exited") || err.contains("restart") || err.contains("gone"), "{err}");
-    // The next reset notices the dead process and relaunches it.
     run_episode(&mut env);
     assert_eq!(env.launches(), 2);
 }
@@ -92,7 +103,10 @@ fn a_server_that_exits_at_once_is_reported() {
     let t = Instant::now();
     let err = env.reset(None).unwrap_err().to_string();
     assert!(err.contains("exited"), "{err}");
+    // The error quotes scr-sim's own complaint (its stderr).
+    assert!(err.contains("unknown option \"--no-such-flag\""), "{err}");
     assert!(t.elapsed() < Duration::from_millis(4_000), "{:?}", t.elapsed());
+    assert_eq!(env.launches(), 3, "max_consecutive_failures = 3 attempts");
     let c = cfg(port, LaunchConfig { program: "/nonexistent/torcs".into(), ..launch(port, &[]) })
         .check()
         .unwrap();

@@ -1,8 +1,5 @@
-//! The protocol functions against real TORCS 1.3.7 / vtorcs traffic: the shared transcripts (when
-//! present beside the workspace) and a fixture of real messages copied into this crate.
-#![allow(clippy::print_stdout)]
-
-use std::path::PathBuf;
+//! The protocol functions against real TORCS 1.3.7 / vtorcs traffic: the transcripts recorded from
+//! real servers in `tests/data/` and a fixture of real messages.
 
 use torcs_link::number::format_g;
 use torcs_link::{
@@ -38,10 +35,10 @@ fn read_transcript(text: &str) -> Vec<Datagram> {
     out
 }
 
-fn shared_dir() -> Option<PathBuf> {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/torcs");
-    dir.is_dir().then_some(dir)
-}
+/// Recorded from a real TORCS 1.3.7 + scr_server (console mode, race-alpine-1.xml, port 3001).
+const ALPINE: &str = include_str!("data/transcript-alpine-1.txt");
+/// Recorded from vtorcs-RL-color (`-T`, port 3101): `meta 1` answered with `***restart***`.
+const VTORCS: &str = include_str!("data/transcript-vtorcs-alpine-1-restart.txt");
 
 /// Every datagram is checked: server messages parse (the 1.3.7 ones re-format to the same bytes),
 /// client actions re-format to the same bytes, and identifications equal `format_init`.
@@ -67,40 +64,27 @@ fn check_all(name: &str, text: &str, byte_exact_sensors: bool) -> (usize, usize)
         server += 1;
         assert!(d.has_nul, "{name}:{}: every server datagram is NUL-terminated", d.line);
         let msg = parse_server_message(&d.bytes).unwrap_or_else(|e| panic!("{name}:{}: {e}", d.line));
-        if let ServerMessage::Sensors(s) = msg {
-            if byte_exact_sensors {
-                let mut out = Vec::new();
-                push_sensors(&mut out, &s);
-                assert_eq!(
-                    String::from_utf8_lossy(&out),
-                    String::from_utf8_lossy(&d.bytes),
-                    "{name}:{}",
-                    d.line
-                );
-            }
+        if let ServerMessage::Sensors(s) = msg
+            && byte_exact_sensors
+        {
+            let mut out = Vec::new();
+            push_sensors(&mut out, &s);
+            assert_eq!(String::from_utf8_lossy(&out), String::from_utf8_lossy(&d.bytes), "{name}:{}", d.line);
         }
     }
     (server, client)
 }
 
 #[test]
-fn every_message_of_the_shared_transcripts() {
-    let Some(dir) = shared_dir() else {
-        println!(
-            "note: {}/../../../shared/torcs is absent: shared transcript test skipped",
-            env!("CARGO_MANIFEST_DIR")
-        );
-        return;
-    };
-    let alpine = std::fs::read_to_string(dir.join("transcript-alpine-1.txt")).unwrap();
-    let vtorcs = std::fs::read_to_string(dir.join("transcript-vtorcs-alpine-1-restart.txt")).unwrap();
+fn every_message_of_the_recorded_transcripts() {
+    let (alpine, vtorcs) = (ALPINE, VTORCS);
     // The NOTE lines of the transcripts give these counts: S>C=503 C>S=252, S>C=454 C>S=424.
-    assert_eq!(check_all("alpine-1", &alpine, true), (503, 252));
+    assert_eq!(check_all("alpine-1", alpine, true), (503, 252));
     // vtorcs adds `totalDistFromStart`, which the parser ignores, so it does not re-format exactly.
-    assert_eq!(check_all("vtorcs", &vtorcs, false), (454, 424));
+    assert_eq!(check_all("vtorcs", vtorcs, false), (454, 424));
     // Every number the servers printed comes back identical from the %g formatter.
     let mut numbers = 0;
-    for d in read_transcript(&alpine).into_iter().chain(read_transcript(&vtorcs)) {
+    for d in read_transcript(alpine).into_iter().chain(read_transcript(vtorcs)) {
         if d.to_server || d.bytes.starts_with(b"***") {
             continue;
         }

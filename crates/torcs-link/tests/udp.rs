@@ -218,25 +218,32 @@ fn a_dead_port_gives_an_error_in_time() {
 }
 
 #[test]
-fn a_server_that_hangs_or_dies_mid_episode_gives_an_error_in_time() {
+fn a_server_that_hangs_or_dies_mid_episode_truncates_in_time() {
     // Hangs after 5 steps.
     let mut env = sim_env(
         SimConfig { silent_after_steps: Some(5), ..SimConfig::default() },
         quick().timeouts_ms(300, 300, 300),
     );
-    env.reset(None).unwrap();
+    let first = env.reset(None).unwrap();
     let t = Instant::now();
     let mut failed = None;
+    let mut prev = first;
     for k in 1..=10 {
-        if let Err(e) = env.step(&[0.0, 0.5, -1.0]) {
-            failed = Some((k, e.to_string()));
+        let step = env.step(&[0.0, 0.5, -1.0]).unwrap();
+        if step.info.backend_restart {
+            failed = Some((k, step, prev.clone()));
             break;
         }
+        prev = step.obs;
     }
-    let (k, msg) = failed.expect("a silent server must fail the step");
+    let (k, step, prev) = failed.expect("a silent server must cut the episode short");
     assert_eq!(k, 5, "sensors stop after the 5th simulated step");
-    assert!(msg.contains("no message from the server"), "{msg}");
+    assert!(step.truncated && !step.terminated && step.reward == 0.0);
+    assert_eq!(step.obs, prev, "the last observation is repeated");
+    assert_eq!(env.last_end(), Some(EpisodeEnd::ServerFailure));
+    assert!(env.last_failure().unwrap().contains("no message from the server"));
     assert!(t.elapsed() < Duration::from_millis(3_000), "{:?}", t.elapsed());
+    assert!(matches!(env.step(&[0.0, 0.0, 0.0]), Err(rl_core::EnvError::NotRunning)));
 
     // Dies: the simulator stops while the client waits.
     let sim = SimHandle::spawn(SimConfig::default(), loopback()).unwrap();
@@ -246,8 +253,15 @@ fn a_server_that_hangs_or_dies_mid_episode_gives_an_error_in_time() {
     env.step(&[0.0, 0.5, -1.0]).unwrap();
     drop(sim);
     let t = Instant::now();
-    assert!(env.step(&[0.0, 0.5, -1.0]).is_err());
+    let step = env.step(&[0.0, 0.5, -1.0]).unwrap();
+    assert!(step.truncated && step.info.backend_restart);
     assert!(t.elapsed() < Duration::from_millis(3_000), "{:?}", t.elapsed());
+    // Without a launch the reset can only re-identify: with nobody listening it fails after
+    // max_consecutive_failures - 1 = 2 more attempts (the failed step counts as the first).
+    let t = Instant::now();
+    assert!(env.reset(None).is_err());
+    assert!(t.elapsed() < Duration::from_millis(3_000), "{:?}", t.elapsed());
+    assert_eq!((env.server_restarts(), env.consecutive_failures()), (2, 3));
 }
 
 #[test]

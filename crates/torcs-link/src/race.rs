@@ -1,0 +1,235 @@
+//! Race files for parallel servers: the `scr_server` robot of index k listens on UDP 3001 + k, so
+//! job k of a run gets its own server by rewriting the driver index of the race file.
+
+use std::path::Path;
+
+/// UDP port of `scr_server` robot 0; robot k listens on `SCR_BASE_PORT + k`.
+pub const SCR_BASE_PORT: u16 = 3001;
+/// `scr_server` robot indices run from 0 to this (the module registers 10 robots).
+pub const SCR_MAX_INDEX: u32 = 9;
+
+/// A race file that cannot be rewritten.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[non_exhaustive]
+pub enum RaceFileError {
+    /// The index is not one of the `scr_server` robots.
+    #[error("scr_server index {index} is outside 0..={SCR_MAX_INDEX}")]
+    Index {
+        /// The index asked for.
+        index: u32,
+    },
+    /// The XML is not what a TORCS race file looks like.
+    #[error("race file: {detail} (at byte {offset})")]
+    Malformed {
+        /// What is wrong.
+        detail: &'static str,
+        /// Byte offset.
+        offset: usize,
+    },
+    /// The `Drivers` section has no `scr_server` driver, or more than one.
+    #[error("race file: the Drivers section has {found} scr_server drivers, expected exactly 1")]
+    Drivers {
+        /// `scr_server` drivers found.
+        found: usize,
+    },
+    /// Reading or writing a file failed.
+    #[error("race file {path}: {message}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The OS error.
+        message: String,
+    },
+}
+
+/// The UDP port of `scr_server` robot `index`.
+pub fn scr_port(index: u32) -> u16 {
+    SCR_BASE_PORT + index.min(SCR_MAX_INDEX) as u16
+}
+
+/// One XML tag: byte range, name, and attribute name/value ranges.
+struct Tag<'a> {
+    start: usize,
+    name: &'a str,
+    closing: bool,
+    self_closing: bool,
+    attrs: Vec<(&'a str, std::ops::Range<usize>)>,
+}
+
+/// Splits `xml` into its tags (comments, declarations and processing instructions are skipped).
+fn tags(xml: &str) -> Result<Vec<Tag<'_>>, RaceFileError> {
+    let b = xml.as_bytes();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while let Some(off) = xml[i..].find('<') {
+        let start = i + off;
+        if xml[start..].starts_with("<!--") {
+            let end = xml[start..]
+                .find("-->")
+                .ok_or(RaceFileError::Malformed { detail: "unterminated comment", offset: start })?;
+            i = start + end + 3;
+            continue;
+        }
+        let end = start
+            + xml[start..]
+                .find('>')
+                .ok_or(RaceFileError::Malformed { detail: "unterminated tag", offset: start })?;
+        i = end + 1;
+        if matches!(b.get(start + 1), Some(b'!' | b'?')) {
+            continue;
+        }
+        let mut body_end = end;
+        let self_closing = b[end - 1] == b'/';
+        if self_closing {
+            body_end -= 1;
+        }
+        let closing = b.get(start + 1) == Some(&b'/');
+        let mut j = start + 1 + usize::from(closing);
+        let name_start = j;
+        while j < body_end && !b[j].is_ascii_whitespace() {
+            j += 1;
+        }
+        let name = &xml[name_start..j];
+        let mut attrs = Vec::new();
+        loop {
+            while j < body_end && b[j].is_ascii_whitespace() {
+                j += 1;
+            }
+            if j >= body_end {
+                break;
+            }
+            let an = j;
+            while j < body_end && b[j] != b'=' && !b[j].is_ascii_whitespace() {
+                j += 1;
+            }
+            let aname = &xml[an..j];
+            while j < body_end && b[j].is_ascii_whitespace() {
+                j += 1;
+            }
+            if j >= body_end || b[j] != b'=' {
+                return Err(RaceFileError::Malformed { detail: "attribute without a value", offset: an });
+            }
+            j += 1;
+            while j < body_end && b[j].is_ascii_whitespace() {
+                j += 1;
+            }
+            let q = *b
+                .get(j)
+                .ok_or(RaceFileError::Malformed { detail: "attribute without a value", offset: an })?;
+            if q != b'"' && q != b'\'' {
+                return Err(RaceFileError::Malformed { detail: "unquoted attribute value", offset: j });
+            }
+            let vs = j + 1;
+            let ve = vs
+                + xml[vs..body_end]
+                    .find(q as char)
+                    .ok_or(RaceFileError::Malformed { detail: "unterminated attribute value", offset: j })?;
+            attrs.push((aname, vs..ve));
+            j = ve + 1;
+        }
+        out.push(Tag { start, name, closing, self_closing, attrs });
+    }
+    Ok(out)
+}
+
+fn attr<'a>(xml: &'a str, t: &Tag<'_>, name: &str) -> Option<(&'a str, std::ops::Range<usize>)> {
+    t.attrs.iter().find(|(n, _)| *n == name).map(|(_, r)| (&xml[r.clone()], r.clone()))
+}
+
+/// Rewrites a TORCS race file so that its one `scr_server` driver is robot `index` (UDP port
+/// `3001 + index`): the driver's `<attnum name="idx" …/>` and, when the focused module is
+/// `scr_server`, the Drivers section's `<attnum name="focused idx" …/>`. Everything else is kept
+/// byte for byte.
+///
+/// # Errors
+/// [`RaceFileError::Index`] for an index above 9, [`RaceFileError::Malformed`] for broken XML,
+/// [`RaceFileError::Drivers`] unless exactly one `scr_server` driver with an `idx` is listed.
+pub fn race_file_for_index(xml: &str, index: u32) -> Result<String, RaceFileError> {
+    if index > SCR_MAX_INDEX {
+        return Err(RaceFileError::Index { index });
+    }
+    let tags = tags(xml)?;
+    // Walk the section tree; remember the path of section names.
+    let mut path: Vec<&str> = Vec::new();
+    let mut focused_idx: Option<std::ops::Range<usize>> = None;
+    let mut focused_scr = false;
+    // Per driver subsection of Drivers: (module is scr_server, idx value range).
+    let mut drivers: Vec<(bool, Option<std::ops::Range<usize>>)> = Vec::new();
+    for t in &tags {
+        match (t.name, t.closing) {
+            ("section", false) if !t.self_closing => {
+                let name = attr(xml, t, "name").map_or("", |(v, _)| v);
+                path.push(name);
+                if path.len() >= 2 && path[path.len() - 2] == "Drivers" {
+                    drivers.push((false, None));
+                }
+            }
+            // The guard pops the section being closed; only an unbalanced close enters the arm.
+            ("section", true) if path.pop().is_none() => {
+                return Err(RaceFileError::Malformed { detail: "unbalanced </section>", offset: t.start });
+            }
+            ("attnum" | "attstr", false) => {
+                let in_drivers = path.last() == Some(&"Drivers");
+                let in_driver = path.iter().rev().nth(1) == Some(&"Drivers");
+                let name = attr(xml, t, "name").map_or("", |(v, _)| v);
+                let val = attr(xml, t, "val");
+                match (in_drivers, in_driver, t.name, name) {
+                    (true, _, "attnum", "focused idx") => focused_idx = val.map(|(_, r)| r),
+                    (true, _, "attstr", "focused module") => {
+                        focused_scr = val.is_some_and(|(v, _)| v == "scr_server")
+                    }
+                    (_, true, "attstr", "module") => {
+                        if let Some(d) = drivers.last_mut() {
+                            d.0 = val.is_some_and(|(v, _)| v == "scr_server");
+                        }
+                    }
+                    (_, true, "attnum", "idx") => {
+                        if let Some(d) = drivers.last_mut() {
+                            d.1 = val.map(|(_, r)| r);
+                        }
+                    }
+                    _ => {}
+                }
+            }
+            _ => {}
+        }
+    }
+    if !path.is_empty() {
+        return Err(RaceFileError::Malformed { detail: "unclosed <section>", offset: xml.len() });
+    }
+    let scr: Vec<_> = drivers.iter().filter(|d| d.0).collect();
+    let idx = match scr.as_slice() {
+        [(_, Some(r))] => r.clone(),
+        other => return Err(RaceFileError::Drivers { found: other.len() }),
+    };
+    let mut edits = vec![idx];
+    if focused_scr && let Some(r) = focused_idx {
+        edits.push(r);
+    }
+    edits.sort_by_key(|r| r.start);
+    let value = index.to_string();
+    let mut out = String::with_capacity(xml.len() + 4);
+    let mut at = 0;
+    for r in edits {
+        out.push_str(&xml[at..r.start]);
+        out.push_str(&value);
+        at = r.end;
+    }
+    out.push_str(&xml[at..]);
+    Ok(out)
+}
+
+/// Reads the race file `src`, rewrites it for robot `index` ([`race_file_for_index`]) and writes it
+/// atomically to `dst` (TORCS wants an absolute path ending in `.xml`).
+///
+/// # Errors
+/// [`RaceFileError`] for unreadable, unwritable or unsuitable files.
+pub fn write_race_file_for_index(src: &Path, index: u32, dst: &Path) -> Result<(), RaceFileError> {
+    let io = |path: &Path, e: std::io::Error| RaceFileError::Io {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    };
+    let xml = std::fs::read_to_string(src).map_err(|e| io(src, e))?;
+    let out = race_file_for_index(&xml, index)?;
+    rl_core::io::write_atomic(dst, out.as_bytes()).map_err(|e| io(dst, e))
+}
