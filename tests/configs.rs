@@ -71,9 +71,22 @@ fn torcs_configs_are_the_paper_set_up() {
         let cfg = if test { t.test.as_ref().unwrap() } else { &c.train };
         cfg.launch.as_ref().unwrap().args.clone()
     };
-    assert!(args(t, false).last().unwrap().ends_with("/race-alpine-1.xml"));
-    assert!(args(t, true).last().unwrap().ends_with("/race-ruudskogen.xml"));
+    // `-r RACE` (relative to configs/, shipped in configs/torcs/) and `-t` large enough that the
+    // server waits for every answer.
+    assert_eq!(args(t, false), ["-r", "torcs/race-alpine-1.xml", "-t", "100000000"]);
+    assert_eq!(args(t, true), ["-r", "torcs/race-ruudskogen.xml", "-t", "100000000"]);
+    let mut with_prefix = (**t).clone();
+    with_prefix.prefix = Some("/opt/torcs".into());
+    let resolved = with_prefix.resolved(&real.base_dir).unwrap_or_else(|e| panic!("{e}"));
+    let race = resolved.train.launch.as_ref().unwrap().args[1].clone();
+    assert!(Path::new(&race).is_absolute() && Path::new(&race).exists(), "{race}");
     assert_eq!((real.train.steps, real.eval.every), (2_100_000, 30_000));
+    // torcs-real: the same set-up at [64, 64], with the seeded test-row perturbation.
+    let small = config::load(&root.join("torcs-real.toml"), &Overrides::default()).unwrap();
+    let runner::EnvConfig::Torcs(s) = &small.env else { panic!("torcs-real is not a torcs experiment") };
+    assert_eq!((small.agent.hidden.as_slice(), small.seeds.len(), small.arms.len()), (&[64, 64][..], 5, 3));
+    assert_eq!(s.train.launch.as_ref().unwrap().program, Path::new("${prefix}/bin/torcs"));
+    assert!(s.test.as_ref().unwrap().perturb_steps > 0);
     assert_eq!(real.agent.hidden, [300, 600]);
     let names: Vec<&str> = real.arms.iter().map(|a| a.name.as_str()).collect();
     assert_eq!(names, ["DDPG", "FARTDDPG", "curiosity-FARTDDPG"]);

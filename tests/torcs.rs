@@ -102,3 +102,94 @@ fn torcs_sim_same_seed_same_metrics_and_stop_resume_equals_whole() {
         std::fs::remove_dir_all(&d).unwrap();
     }
 }
+
+/// The `scr-sim` binary of the workspace (built beside this test binary by `cargo test --workspace`).
+fn scr_sim() -> std::path::PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    let dir = exe.parent().and_then(Path::parent).unwrap();
+    let p = dir.join("scr-sim");
+    assert!(p.exists(), "{} missing: build the workspace (cargo test --workspace)", p.display());
+    p
+}
+
+/// A launcher like TORCS's `bin/torcs`: starts the server as a child (no exec) and waits for it.
+fn launcher(dir: &Path) -> std::path::PathBuf {
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::create_dir_all(dir).unwrap();
+    let p = dir.join("fake-torcs.sh");
+    std::fs::write(&p, format!("#!/bin/sh\n\"{}\" \"$@\" &\nwait\n", scr_sim().display())).unwrap();
+    std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755)).unwrap();
+    p
+}
+
+/// torcs-sim's experiment against a LAUNCHED server (the real-TORCS code path): `program` is a
+/// launcher script, every job has its own port (`${port}` = 31xxx + job), the server relaunches at
+/// every episode, and `silent_after_steps` makes it hang mid-episode (a crash to recover from).
+fn launched(out: &Path, base_port: u16, silent_after: Option<u64>) -> Experiment {
+    let mut exp = tiny(out);
+    let script = launcher(&out.join("bin"));
+    let EnvConfig::Torcs(t) = &mut exp.env else { unreachable!() };
+    let mut args = vec!["--port".to_string(), "${port}".into(), "--on-meta".into(), "exit".into()];
+    if let Some(n) = silent_after {
+        args.extend(["--silent-after-steps".into(), n.to_string()]);
+    }
+    let launch: torcs_link::LaunchConfig = toml::from_str(&format!(
+        "program = {:?}\nargs = [{}]\n",
+        script.display().to_string(),
+        args.iter().map(|a| format!("{a:?}")).collect::<Vec<_>>().join(", ")
+    ))
+    .unwrap();
+    t.train.simulator = None;
+    t.train.launch = Some(launch);
+    t.train.port = base_port;
+    t.train.reset = torcs_link::Reset::Relaunch;
+    t.train.identify_resend_ms = 50;
+    t.train.step_timeout_ms = 300;
+    let mut test = t.train.clone();
+    test.launch.as_mut().unwrap().args.extend(["--track".into(), "ruudskogen-like".into()]);
+    t.test_track = None;
+    t.test = Some(test);
+    exp
+}
+
+/// No process listens on `port` any more (its server and every child of the launcher are gone).
+fn port_is_free(port: u16) -> bool {
+    std::net::UdpSocket::bind(("127.0.0.1", port)).is_ok()
+}
+
+#[test]
+fn launched_servers_one_port_per_job_and_no_survivors() {
+    let out = tmp("torcs-launched");
+    let exp = launched(&out, 31301, None);
+    assert!(run(&exp, false, None).iter().all(|s| *s == RunStatus::Finished));
+    for dir in run_dirs(&exp) {
+        let m = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+        assert!(m.lines().count() == 3, "{m}");
+        assert!(dir.join("server-train.log").exists(), "{}", dir.display());
+    }
+    // Two jobs ⇒ servers on 31301 and 31302; none of them (nor a launcher's child) survives.
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    assert!(port_is_free(31301) && port_is_free(31302));
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn a_server_that_hangs_mid_episode_is_an_event_not_the_end() {
+    let out = tmp("torcs-crash");
+    // The server stops answering after 60 steps of every race: each training episode is cut short
+    // (truncated), the server relaunched, and the run finishes with the restarts counted.
+    let exp = launched(&out, 31311, Some(60));
+    assert!(run(&exp, false, None).iter().all(|s| *s == RunStatus::Finished));
+    for dir in run_dirs(&exp) {
+        let m = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+        let header: Vec<&str> = m.lines().next().unwrap().split(',').collect();
+        let col = header.iter().position(|h| *h == "server_restarts").expect("server_restarts column");
+        assert_eq!(header.last(), Some(&"wall_seconds"));
+        let last: Vec<&str> = m.lines().last().unwrap().split(',').collect();
+        let restarts: u64 = last[col].parse().unwrap();
+        // 400 steps in episodes of at most 60 steps ⇒ at least 6 cut short (plus the evaluations).
+        assert!(restarts >= 6, "{m}");
+    }
+    assert!(port_is_free(31311) && port_is_free(31312));
+    std::fs::remove_dir_all(&out).unwrap();
+}

@@ -1,6 +1,7 @@
 //! The only module that names concrete crates: builds envs (sim2d, torcs-link in [`torcs`]), agents
 //! (ddpg), clusterers (fuzzy-art) and shapers (curiosity) from an [`Experiment`], as a [`Factory`].
 
+pub mod launch;
 pub mod torcs;
 
 use std::path::Path;
@@ -71,9 +72,12 @@ impl Built {
     pub fn new(exp: &Experiment) -> Result<Self, RunnerError> {
         let env = match &exp.env {
             EnvConfig::Sim2d(c) => EnvBuilt::Sim2d(c.clone().check().map_err(|e| build_err("env.sim2d", e))?),
-            EnvConfig::Torcs(c) => {
-                EnvBuilt::Torcs(torcs::TorcsBuilt::new(c, exp.eval.generalization_episodes)?)
-            }
+            EnvConfig::Torcs(c) => EnvBuilt::Torcs(torcs::TorcsBuilt::new(
+                c,
+                exp.eval.generalization_episodes,
+                &exp.base_dir,
+                &exp.dir(),
+            )?),
         };
         let agent = exp.agent.clone().check().map_err(|e| build_err("agent", e))?;
         let mut arts = Vec::new();

@@ -35,6 +35,10 @@ pub struct Experiment {
     /// What the report compares with.
     #[serde(default)]
     pub report: ReportConfig,
+    /// The folder of the config file: relative paths in the config resolve against it (not
+    /// serialised; empty for a config that did not come from a file).
+    #[serde(skip)]
+    pub base_dir: PathBuf,
 }
 
 fn default_output() -> PathBuf {
@@ -263,6 +267,17 @@ impl Experiment {
     }
 }
 
+impl Experiment {
+    /// Why this (valid) experiment cannot run on this machine: `not runnable here: KEY = VALUE:
+    /// reason` problems of real-TORCS launches (a missing program, race file or prefix).
+    pub fn not_runnable(&self) -> Vec<crate::build::launch::NotRunnable> {
+        match &self.env {
+            EnvConfig::Torcs(t) => t.not_runnable(&self.base_dir),
+            EnvConfig::Sim2d(_) => Vec::new(),
+        }
+    }
+}
+
 fn valid_name(s: &str) -> bool {
     !s.is_empty()
         && s.len() <= 64
@@ -300,6 +315,10 @@ pub fn parse(text: &str, path: &Path, overrides: &Overrides) -> Result<Experimen
         }
     })?;
     exp.apply(overrides);
+    // Absolute, so that resolved paths stay valid in a server that changes its directory (TORCS).
+    let parent = path.parent().unwrap_or(Path::new(""));
+    let parent = if parent.as_os_str().is_empty() { Path::new(".") } else { parent };
+    exp.base_dir = std::path::absolute(parent).unwrap_or_else(|_| parent.to_path_buf());
     if let Some((key, message)) = exp.problems().into_iter().next() {
         let mut segs = locate::parse_path(&key);
         // Point at the field the message names, if it is a key of the section.

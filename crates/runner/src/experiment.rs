@@ -37,6 +37,8 @@ pub enum RunStatus {
     Skipped,
     /// Stopped with a checkpoint.
     Interrupted,
+    /// Never started (a stop request came first).
+    NotStarted,
 }
 
 /// The marker of a finished run (`result.json`).
@@ -64,7 +66,12 @@ pub struct ExperimentOutcome {
 impl ExperimentOutcome {
     /// Some run was interrupted.
     pub fn interrupted(&self) -> bool {
-        self.runs.iter().any(|(_, s)| *s == RunStatus::Interrupted)
+        self.runs.iter().any(|(_, s)| matches!(s, RunStatus::Interrupted | RunStatus::NotStarted))
+    }
+
+    /// How many runs ended with `status`.
+    pub fn count(&self, status: RunStatus) -> usize {
+        self.runs.iter().filter(|(_, s)| *s == status).count()
     }
 }
 
@@ -152,6 +159,8 @@ pub fn execute_run(
                 .into(),
         });
     }
+    // Environments built from here on (real TORCS) log their server's output into this run.
+    crate::job::set_run_dir(Some(dir.clone()));
     let mut run = if dir.join(CHECKPOINT).exists() {
         if !opts.resume {
             return Err(RunnerError::RunDir {
@@ -250,14 +259,33 @@ pub fn run_experiment(
     rl_core::io::write_atomic(&dir.join("experiment.toml"), text.as_bytes())
         .map_err(|e| RunnerError::io(dir.join("experiment.toml"), e))?;
     let all = plans(exp);
+    if !opts.resume {
+        let unfinished: Vec<String> = all
+            .iter()
+            .filter(|p| p.dir.join(CHECKPOINT).exists() && !p.dir.join("result.json").exists())
+            .map(|p| p.dir.display().to_string())
+            .collect();
+        if !unfinished.is_empty() {
+            return Err(RunnerError::RunDir {
+                path: dir,
+                message: format!(
+                    "holds {} unfinished run(s): pass --resume to continue them, or delete them:\n  {}",
+                    unfinished.len(),
+                    unfinished.join("\n  ")
+                ),
+            });
+        }
+    }
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<Option<Result<RunStatus, RunnerError>>>> =
         Mutex::new((0..all.len()).map(|_| None).collect());
     let bars = Progress::new(opts.progress, all.len());
     let failed = AtomicBool::new(false);
     std::thread::scope(|s| {
-        for _ in 0..opts.jobs.max(1).min(all.len()) {
-            s.spawn(|| {
+        for job in 0..opts.jobs.max(1).min(all.len()) {
+            let (next, all, results, bars, failed) = (&next, &all, &results, &bars, &failed);
+            s.spawn(move || {
+                crate::job::set_job(job);
                 loop {
                     let i = next.fetch_add(1, Ordering::SeqCst);
                     if i >= all.len() || opts.stop.load(Ordering::Relaxed) {
@@ -265,11 +293,21 @@ pub fn run_experiment(
                     }
                     let plan = all[i].clone();
                     let bar = bars.start(&plan.label(), plan.steps);
+                    let (label, run_dir, steps) = (plan.label(), plan.dir.clone(), plan.steps);
                     let r = execute_run(exp, plan, factory, opts, &|step| bar.set(step));
+                    if let Ok(RunStatus::Finished) = &r
+                        && let Ok(Some(res)) = read_result(&run_dir)
+                    {
+                        bar.line(&format!(
+                            "finished {label}: {steps} steps in {:.1} s, final avg_episode_reward {:.2}",
+                            res.wall_seconds, res.final_reward
+                        ));
+                    }
                     bar.finish(match &r {
                         Ok(RunStatus::Finished) => "done",
                         Ok(RunStatus::Skipped) => "skipped (finished before)",
                         Ok(RunStatus::Interrupted) => "interrupted (checkpoint written)",
+                        Ok(RunStatus::NotStarted) => "not started",
                         Err(_) => "failed",
                     });
                     if r.is_err() {
@@ -294,7 +332,7 @@ pub fn run_experiment(
                 }
             }
             // Not started because of a stop request.
-            None => runs.push((plan, RunStatus::Interrupted)),
+            None => runs.push((plan, RunStatus::NotStarted)),
         }
     }
     if let Some(e) = first_err {

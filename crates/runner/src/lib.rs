@@ -7,6 +7,7 @@ pub mod config;
 mod error;
 pub mod experiment;
 mod factory;
+mod job;
 mod locate;
 pub mod metrics;
 pub mod plot;

@@ -51,7 +51,7 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
         /// Runs at a time (each run uses one thread).
-        #[arg(long, default_value_t = default_jobs())]
+        #[arg(long, default_value_t = default_jobs(), value_parser = at_least_one)]
         jobs: usize,
         /// Keep only the first N seeds of the config.
         #[arg(long)]
@@ -69,10 +69,15 @@ enum Command {
         #[arg(long, hide = true)]
         stop_at_step: Option<u64>,
     },
-    /// Parses and validates an experiment file without running anything.
+    /// Parses and validates an experiment file without running anything; also prints
+    /// `not runnable here: KEY = VALUE: reason` for what this machine lacks (e.g. TORCS).
     Check {
         /// The experiment file.
         config: PathBuf,
+        /// Exit 2 when the experiment cannot run on this machine (a missing program, race file or
+        /// TORCS prefix), not only when its schema is invalid.
+        #[arg(long)]
+        runnable: bool,
     },
     /// Evaluates a run's saved model (greedy, external reward) on layouts.
     Eval {
@@ -83,7 +88,7 @@ enum Command {
         #[arg(long)]
         layout: Option<String>,
         /// Episodes per layout (default: the experiment's generalization_episodes).
-        #[arg(long)]
+        #[arg(long, value_parser = at_least_one_u32)]
         episodes: Option<u32>,
         /// Which saved model.
         #[arg(long, value_enum, default_value = "final")]
@@ -108,6 +113,70 @@ enum Command {
     },
 }
 
+fn at_least_one(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(0) => Err("must be at least 1".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+fn at_least_one_u32(s: &str) -> Result<u32, String> {
+    at_least_one(s).and_then(|n| u32::try_from(n).map_err(|e| e.to_string()))
+}
+
+/// The overrides a run was started with, kept in `<dir>/invocation.json` so that `--resume` continues
+/// the same experiment (and refuses another).
+#[derive(Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+struct Invocation {
+    seeds: Option<usize>,
+    steps: Option<u64>,
+}
+
+/// `artpilot run …` with the given flags: the command that continues an interrupted run.
+fn resume_command(
+    config: &std::path::Path,
+    out: Option<&std::path::Path>,
+    inv: &Invocation,
+    jobs: usize,
+) -> String {
+    let mut c = format!("artpilot run {}", config.display());
+    if let Some(o) = out {
+        c.push_str(&format!(" --out {}", o.display()));
+    }
+    if let Some(s) = inv.seeds {
+        c.push_str(&format!(" --seeds {s}"));
+    }
+    if let Some(s) = inv.steps {
+        c.push_str(&format!(" --steps {s}"));
+    }
+    c.push_str(&format!(" --jobs {jobs} --resume"));
+    c
+}
+
+/// Flag values the config file is not to blame for.
+fn check_flags(config: &std::path::Path, seeds: Option<usize>, steps: Option<u64>) -> anyhow::Result<()> {
+    if seeds == Some(0) {
+        anyhow::bail!("--seeds 0: must be at least 1");
+    }
+    if steps == Some(0) {
+        anyhow::bail!("--steps 0: must be at least 1");
+    }
+    if let Some(n) = seeds {
+        let all = config::load(config, &Overrides::default())?;
+        if n > all.seeds.len() {
+            anyhow::bail!(
+                "--seeds {n}: {} lists only {} seed(s) ({:?}); use --seeds {} or fewer",
+                config.display(),
+                all.seeds.len(),
+                all.seeds,
+                all.seeds.len()
+            );
+        }
+    }
+    Ok(())
+}
+
 fn default_jobs() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
@@ -127,9 +196,21 @@ fn main() -> ExitCode {
 
 fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Check { config } => {
+        Command::Check { config, runnable } => {
             let exp = config::load(&config, &Overrides::default())?;
             Built::new(&exp)?;
+            let problems = exp.not_runnable();
+            for p in &problems {
+                outln!("{}: {p}", config.display());
+            }
+            if runnable && !problems.is_empty() {
+                eprintln!(
+                    "error: {}: {} problem(s) keep this experiment from running here",
+                    config.display(),
+                    problems.len()
+                );
+                return Ok(ExitCode::from(2));
+            }
             outln!(
                 "{}: ok — experiment {:?}: {} arms × {} seeds × {} steps, records every {} steps, output {}",
                 config.display(),
@@ -143,7 +224,33 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Run { config, out, jobs, seeds, steps, resume, quiet, stop_at_step } => {
+            check_flags(&config, seeds, steps)?;
+            let out_flag = out.clone();
             let exp = config::load(&config, &Overrides { seeds, steps, out })?;
+            let inv = Invocation { seeds, steps };
+            let inv_path = exp.dir().join("invocation.json");
+            if resume && let Ok(text) = std::fs::read_to_string(&inv_path) {
+                let before: Invocation = serde_json::from_str(&text)
+                    .map_err(|e| anyhow::anyhow!("{}: {e}", inv_path.display()))?;
+                if before != inv {
+                    anyhow::bail!(
+                        "{} was started with other flags; continue it with: {}",
+                        exp.dir().display(),
+                        resume_command(&config, out_flag.as_deref(), &before, jobs)
+                    );
+                }
+            }
+            let problems = exp.not_runnable();
+            if !problems.is_empty() {
+                for p in &problems {
+                    eprintln!("{}: {p}", config.display());
+                }
+                eprintln!(
+                    "error: {}: nothing was launched; fix the above (see `artpilot check --runnable`)",
+                    config.display()
+                );
+                return Ok(ExitCode::from(2));
+            }
             let built = Built::new(&exp)?;
             ctrlc::set_handler(|| {
                 if STOP.swap(true, Ordering::SeqCst) {
@@ -161,22 +268,25 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 jobs,
                 exp.dir().display()
             );
+            std::fs::create_dir_all(exp.dir())?;
+            let text = serde_json::to_string_pretty(&inv)? + "\n";
+            rl_core::io::write_atomic(&inv_path, text.as_bytes())?;
             let started = std::time::Instant::now();
             let opts = RunOptions { jobs, resume, stop: &STOP, stop_at: stop_at_step, progress: !quiet };
             let outcome = runner::run_experiment(&exp, &built, &opts)?;
-            let count = |s| outcome.runs.iter().filter(|(_, st)| *st == s).count();
             outln!(
-                "runs: {} trained, {} skipped (already finished), {} interrupted in {:.1} s",
-                count(RunStatus::Finished),
-                count(RunStatus::Skipped),
-                count(RunStatus::Interrupted),
+                "runs: {} trained, {} skipped (already finished), {} interrupted, {} not started in {:.1} s",
+                outcome.count(RunStatus::Finished),
+                outcome.count(RunStatus::Skipped),
+                outcome.count(RunStatus::Interrupted),
+                outcome.count(RunStatus::NotStarted),
                 started.elapsed().as_secs_f64()
             );
             if outcome.interrupted() {
                 outln!(
-                    "interrupted: checkpoints written under {}; continue with: artpilot run {} --resume",
+                    "interrupted: checkpoints written under {}; continue with: {}",
                     outcome.dir.display(),
-                    config.display()
+                    resume_command(&config, out_flag.as_deref(), &inv, jobs)
                 );
                 return Ok(ExitCode::from(130));
             }
@@ -192,13 +302,15 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                         format!(", p vs {} = {:.3}", r.reference.as_deref().unwrap_or("-"), w.p)
                     })
                 };
+                // One seed has no interval: "n/a", not "± NaN".
+                let ci = |m: f64, h: f64| {
+                    if h.is_finite() { format!("{m:.2} ± {h:.2}") } else { format!("{m:.2} ± n/a") }
+                };
                 outln!(
-                    "  {:<24} final {:>8.2} ± {:<7.2} best {:>8.2} ± {:<7.2}{}",
+                    "  {:<24} final {:>18} best {:>18}{}",
                     a.name,
-                    a.final_model.summary.mean,
-                    a.final_model.summary.ci95,
-                    a.best_model.summary.mean,
-                    a.best_model.summary.ci95,
+                    ci(a.final_model.summary.mean, a.final_model.summary.ci95),
+                    ci(a.best_model.summary.mean, a.best_model.summary.ci95),
                     p(&a.final_model.welch_vs_reference)
                 );
             }
@@ -207,7 +319,11 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 outln!("  {}", f.display());
             }
             for a in &r.arms {
-                outln!("avg_episode_reward[{}]: {:.2}", a.name, a.final_model.summary.mean);
+                let last = a.reward_curve.last().map_or(f64::NAN, |c| c.mean);
+                outln!("train_avg_episode_reward[{}]: {last:.2}", a.name);
+            }
+            for a in &r.arms {
+                outln!("generalization_reward[{}]: {:.2}", a.name, a.final_model.summary.mean);
             }
             Ok(ExitCode::SUCCESS)
         }

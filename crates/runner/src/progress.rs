@@ -1,12 +1,16 @@
-//! Progress bars (indicatif): one per running run with steps/s; hidden when stderr is not a terminal.
+//! Progress bars (indicatif): one per running run with steps/s. When stderr is not a terminal the
+//! bars hide themselves, and one line per finished run is printed instead.
 
-use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal as _;
+
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle};
 
 /// The bars of an experiment.
 #[derive(Debug)]
 pub(crate) struct Progress {
     multi: Option<MultiProgress>,
     total: Option<ProgressBar>,
+    plain: bool,
 }
 
 /// One run's bar.
@@ -14,13 +18,22 @@ pub(crate) struct Progress {
 pub(crate) struct Bar {
     bar: Option<ProgressBar>,
     total: Option<ProgressBar>,
+    plain: bool,
+}
+
+/// Steps per second, rounded (`22684/s`).
+fn rate(state: &ProgressState, w: &mut dyn std::fmt::Write) {
+    let _ = write!(w, "{:.0}/s", state.per_sec());
 }
 
 impl Progress {
     /// Bars if `on` (indicatif hides them itself when stderr is not a terminal).
     pub(crate) fn new(on: bool, runs: usize) -> Self {
         if !on {
-            return Self { multi: None, total: None };
+            return Self { multi: None, total: None, plain: false };
+        }
+        if !std::io::stderr().is_terminal() {
+            return Self { multi: None, total: None, plain: true };
         }
         let multi = MultiProgress::with_draw_target(ProgressDrawTarget::stderr());
         let total = multi.add(ProgressBar::new(runs as u64));
@@ -28,7 +41,7 @@ impl Progress {
             ProgressStyle::with_template("runs {pos}/{len} {wide_bar} elapsed {elapsed_precise}")
                 .unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
-        Self { multi: Some(multi), total: Some(total) }
+        Self { multi: Some(multi), total: Some(total), plain: false }
     }
 
     /// A bar for a run of `steps` steps.
@@ -37,14 +50,15 @@ impl Progress {
             let b = m.add(ProgressBar::new(steps));
             b.set_style(
                 ProgressStyle::with_template(
-                    "{prefix:>28} {bar:30} {pos:>7}/{len} {per_sec:>12} eta {eta} {msg}",
+                    "{prefix:>28} {bar:30} {pos:>7}/{len} {rate:>9} eta {eta} {msg}",
                 )
+                .map(|s| s.with_key("rate", rate))
                 .unwrap_or_else(|_| ProgressStyle::default_bar()),
             );
             b.set_prefix(label.to_string());
             b
         });
-        Bar { bar, total: self.total.clone() }
+        Bar { bar, total: self.total.clone(), plain: self.plain }
     }
 }
 
@@ -53,6 +67,15 @@ impl Bar {
     pub(crate) fn set(&self, step: u64) {
         if let Some(b) = &self.bar {
             b.set_position(step);
+        }
+    }
+
+    /// A line about the run: above the bars on a terminal, alone when stderr is redirected.
+    pub(crate) fn line(&self, text: &str) {
+        if self.plain {
+            eprintln!("{text}");
+        } else if let Some(b) = &self.bar {
+            b.println(text);
         }
     }
 

@@ -98,6 +98,8 @@ pub struct EpisodeOutcome {
     pub steps: u64,
     /// Ended in a collision.
     pub collided: bool,
+    /// The environment's backend failed during the episode (cut short; restarted at the next reset).
+    pub backend_restart: bool,
 }
 
 /// Every component and counter of a run in progress.
@@ -184,7 +186,12 @@ pub fn greedy_episode(
         reward += st.reward;
         steps += 1;
         if st.terminated || st.truncated {
-            return Ok(EpisodeOutcome { reward, steps, collided: st.info.collision });
+            return Ok(EpisodeOutcome {
+                reward,
+                steps,
+                collided: st.info.collision,
+                backend_restart: st.info.backend_restart,
+            });
         }
         if steps >= 10_000_000 {
             return Err(RunnerError::Build(format!(
@@ -291,7 +298,18 @@ impl Run {
                 self.checkpoint()?;
                 return Ok(Outcome::Interrupted);
             }
-            self.one_step()?;
+            if let Err(e) = self.one_step() {
+                if matches!(e, RunnerError::Env { .. }) && self.c.step > 0 {
+                    // The environment gave up (e.g. a server that cannot be relaunched): the episode
+                    // is lost, the run so far is not. Resuming starts a new episode at this step.
+                    self.c.need_reset = true;
+                    wall(&mut self.c);
+                    if let Err(ck) = self.checkpoint() {
+                        return Err(RunnerError::Build(format!("{e}; and the checkpoint failed: {ck}")));
+                    }
+                }
+                return Err(e);
+            }
             if self.c.step % self.plan.every == 0 || self.c.step == self.plan.steps {
                 wall(&mut self.c);
                 self.record()?;
@@ -360,6 +378,7 @@ impl Run {
             &ctx,
         )?;
         self.c.obs_clipped += clipped as u64;
+        self.c.server_restarts += u64::from(st.info.backend_restart);
         let reward = match (&mut self.shaper, resonance) {
             (Some(sh), Some(resonance)) => {
                 sh.shape(ShapeInput {
@@ -420,6 +439,7 @@ impl Run {
                 &ctx,
             )?;
             sum += o.reward;
+            self.c.server_restarts += u64::from(o.backend_restart);
         }
         Ok(sum / f64::from(self.plan.eval_episodes))
     }

@@ -116,7 +116,7 @@ fn run_stop_resume_eval_render() {
     assert!(whole.status.success(), "{whole:?}");
     let stdout = String::from_utf8(whole.stdout).unwrap();
     assert!(
-        stdout.lines().last().unwrap().starts_with("avg_episode_reward[curiosity-FARTDDPG]: "),
+        stdout.lines().last().unwrap().starts_with("generalization_reward[curiosity-FARTDDPG]: "),
         "{stdout}"
     );
     assert!(a.join("quick-2d/report.md").exists() && a.join("quick-2d/avg_episode_reward.png").exists());
@@ -125,9 +125,25 @@ fn run_stop_resume_eval_render() {
     let stopped = run(&[&common[..], &out_b, &["--stop-at-step", "250"]].concat());
     assert_eq!(stopped.status.code(), Some(130), "{stopped:?}");
     assert!(b.join("quick-2d/DDPG/seed-0").join(runner::CHECKPOINT).exists());
+    // The hint is the exact command, flags included.
+    let hint = String::from_utf8(stopped.stdout).unwrap();
+    let want = format!("--out {} --seeds 1 --steps 500 --jobs 2 --resume", b.display());
+    assert!(hint.contains(&want), "{hint}");
+    assert!(hint.contains("3 interrupted, 0 not started"), "{hint}");
+    // A plain rerun refuses before training anything, listing every unfinished run.
     let refused = run(&[&common[..], &out_b].concat());
     assert_eq!(refused.status.code(), Some(2));
-    assert!(String::from_utf8(refused.stderr).unwrap().contains("--resume"));
+    let err = String::from_utf8(refused.stderr).unwrap();
+    assert!(err.contains("--resume") && err.contains("3 unfinished run(s)"), "{err}");
+    for arm in ["DDPG", "FARTDDPG", "curiosity-FARTDDPG"] {
+        assert!(err.contains(&format!("{arm}/seed-0")), "{err}");
+    }
+    // --resume with other flags refuses and prints the right command.
+    let other =
+        run(&["--seeds", "1", "--steps", "600", "--jobs", "2", "--out", b.to_str().unwrap(), "--resume"]);
+    assert_eq!(other.status.code(), Some(2), "{other:?}");
+    let err = String::from_utf8(other.stderr).unwrap();
+    assert!(err.contains("--steps 500"), "{err}");
     let resumed = run(&[&common[..], &out_b, &["--resume"]].concat());
     assert!(resumed.status.success(), "{resumed:?}");
     for arm in ["DDPG", "FARTDDPG", "curiosity-FARTDDPG"] {
@@ -226,4 +242,87 @@ fn sigterm_leaves_checkpoints_and_resume_matches() {
     }
     std::fs::remove_dir_all(&a).unwrap();
     std::fs::remove_dir_all(&b).unwrap();
+}
+
+/// configs/torcs-real.toml copied beside its race files, so relative paths resolve as in the repo.
+fn torcs_real_copy(name: &str, program: Option<&str>) -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+    let mut text = std::fs::read_to_string(root.join("torcs-real.toml")).unwrap();
+    if let Some(p) = program {
+        text = text.replace("${prefix}/bin/torcs", p);
+    }
+    let dir = tmp(name);
+    std::fs::create_dir_all(dir.join("torcs")).unwrap();
+    for f in ["race-alpine-1.xml", "race-ruudskogen.xml"] {
+        std::fs::copy(root.join("torcs").join(f), dir.join("torcs").join(f)).unwrap();
+    }
+    let path = dir.join("torcs-real.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn check_says_what_keeps_a_valid_config_from_running_here() {
+    // A valid schema: plain check exits 0 but names each problem; --runnable exits 2; run refuses.
+    let p = torcs_real_copy("runnable", Some("/nonexistent/bin/torcs"));
+    let out = bin().arg("check").arg(&p).env_remove("ARTPILOT_TORCS").output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        stdout.contains(
+            "not runnable here: env.torcs.train.launch.program = \"/nonexistent/bin/torcs\": no such file"
+        ),
+        "{stdout}"
+    );
+    assert!(stdout.contains("env.torcs.test.launch.program"), "{stdout}");
+    // The race files exist (resolved against the config's folder): no complaint about them.
+    assert!(!stdout.contains("race file not found"), "{stdout}");
+    let out = bin().args(["check", "--runnable"]).arg(&p).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    let out_dir = tmp("runnable-out");
+    let out = bin().arg("run").arg(&p).arg("--out").arg(&out_dir).arg("--quiet").output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("not runnable here") && err.contains("nothing was launched"), "{err}");
+    assert!(!out_dir.join("torcs-real").exists(), "run refused before writing anything");
+    // Without a prefix, ${prefix} itself is the problem, named with the variable to set.
+    let p = torcs_real_copy("runnable-prefix", None);
+    let out = bin().arg("check").arg(&p).env_remove("ARTPILOT_TORCS").output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    assert!(stdout.contains("= \"${prefix}/bin/torcs\"") && stdout.contains("ARTPILOT_TORCS"), "{stdout}");
+    // A missing race file is named by its argument.
+    std::fs::remove_file(p.parent().unwrap().join("torcs/race-ruudskogen.xml")).unwrap();
+    let out = bin().arg("check").arg(&p).env("ARTPILOT_TORCS", "/nonexistent-prefix").output().unwrap();
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        stdout.contains("env.torcs.test.launch.args[1]") && stdout.contains("race file not found"),
+        "{stdout}"
+    );
+}
+
+#[test]
+fn flag_errors_name_the_flag() {
+    for (flag, value, words) in [
+        ("--steps", "0", "--steps 0: must be at least 1"),
+        ("--seeds", "0", "--seeds 0: must be at least 1"),
+        ("--seeds", "99", "--seeds 99: "),
+        ("--jobs", "0", "must be at least 1"),
+    ] {
+        let out = bin()
+            .arg("run")
+            .arg(quick())
+            .args([flag, value])
+            .arg("--out")
+            .arg(tmp("flags"))
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{flag} {value}: {out:?}");
+        let err = String::from_utf8(out.stderr).unwrap();
+        assert!(err.contains(words), "{flag} {value}: {err}");
+        assert!(!err.contains("quick-2d.toml:"), "{flag} {value} is not the config's fault: {err}");
+    }
+    let out = bin().args(["eval", "/nonexistent", "--episodes", "0"]).output().unwrap();
+    assert_ne!(out.status.code(), Some(0), "{out:?}");
+    assert!(String::from_utf8(out.stderr).unwrap().contains("must be at least 1"));
 }

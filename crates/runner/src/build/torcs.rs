@@ -6,12 +6,16 @@
 //! simulator turns into its start jitter (real TORCS ignores it: the rows are then repeated races
 //! from the same grid position, as in the paper's Table 4).
 //!
-//! Real servers (no `simulator`): one TORCS per UDP port, so every environment of the experiment
-//! shares one server slot; an environment that resets takes the slot over (dropping, and so killing,
-//! the previous owner's TORCS child). The training episode in progress at a record is therefore cut
-//! by the evaluation episodes and restarted afterwards (`Factory::shares_server`).
+//! Real servers (no `simulator`): one TORCS per UDP port. Job k of the `--jobs` pool has its own
+//! server on port `port + k` (a copy of the race file with the scr_server car index k); every
+//! environment of that job shares the job's server slot, and an environment that resets takes the
+//! slot over (dropping, and so killing, the previous owner's TORCS process group). The training
+//! episode in progress at a record is therefore cut by the evaluation episodes and restarted
+//! afterwards (`Factory::shares_server`). Launch paths are resolved by [`super::launch`].
 
+use std::collections::BTreeMap;
 use std::io::{Read, Write};
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
@@ -36,6 +40,47 @@ pub struct TorcsSection {
     /// Generalization rows "Index" 1..=test_runs on the test track (default 10, as in Table 4).
     #[serde(default = "default_test_runs")]
     pub test_runs: u32,
+    /// The TORCS installation prefix that `${prefix}` in launch programs, arguments, `cwd` and `env`
+    /// stands for; the environment variable `ARTPILOT_TORCS` overrides it.
+    #[serde(default)]
+    pub prefix: Option<String>,
+}
+
+impl TorcsSection {
+    /// The section with `${prefix}` expanded and relative launch paths resolved against `base` (the
+    /// folder of the config file).
+    ///
+    /// # Errors
+    /// A [`super::launch::NotRunnable`] when `${prefix}` is used and no prefix is known.
+    pub fn resolved(&self, base: &Path) -> Result<Self, super::launch::NotRunnable> {
+        let prefix = super::launch::prefix(self.prefix.as_deref());
+        let mut out = self.clone();
+        for (name, cfg) in [("train", Some(&mut out.train)), ("test", out.test.as_mut())] {
+            if let Some(cfg) = cfg
+                && let Some(l) = &cfg.launch
+            {
+                let key = format!("env.torcs.{name}.launch");
+                cfg.launch = Some(super::launch::resolve(l, prefix.as_deref(), base, &key)?);
+            }
+        }
+        Ok(out)
+    }
+
+    /// Why the section cannot run on this machine, with launch paths resolved against `base`
+    /// (empty: it can, as far as programs and files go).
+    pub fn not_runnable(&self, base: &Path) -> Vec<super::launch::NotRunnable> {
+        let resolved = match self.resolved(base) {
+            Ok(r) => r,
+            Err(e) => return vec![e],
+        };
+        let mut out = Vec::new();
+        for (name, cfg) in [("train", Some(&resolved.train)), ("test", resolved.test.as_ref())] {
+            if let Some(l) = cfg.and_then(|c| c.launch.as_ref()) {
+                out.extend(super::launch::runnable(l, &format!("env.torcs.{name}.launch")));
+            }
+        }
+        out
+    }
 }
 
 fn default_test_runs() -> u32 {
@@ -91,7 +136,7 @@ fn track_name(c: &TorcsConfig) -> String {
     xml.unwrap_or_else(|| "test".into())
 }
 
-/// The one server of an experiment with a real TORCS: (owner id, environment).
+/// The one server of a job with a real TORCS: (owner id, environment).
 type Slot = Arc<Mutex<Option<(u64, TorcsEnv)>>>;
 
 /// Checked `[env.torcs]`.
@@ -102,7 +147,10 @@ pub(crate) struct TorcsBuilt {
     test_name: String,
     runs: u32,
     episodes: u32,
-    slot: Option<Slot>,
+    /// Real servers: one slot per job of the pool (`None`: every environment has its own simulator).
+    slots: Option<Mutex<BTreeMap<usize, Slot>>>,
+    /// Where per-job race files go (`<experiment>/torcs-races`).
+    races_dir: PathBuf,
     next_id: AtomicU64,
 }
 
@@ -112,11 +160,22 @@ fn build_err(what: &str, e: impl std::fmt::Display) -> RunnerError {
 
 impl TorcsBuilt {
     /// Checks the section; `generalization_episodes` shifts the seeds of successive test rows.
-    pub(crate) fn new(c: &TorcsSection, generalization_episodes: u32) -> Result<Self, RunnerError> {
+    /// `base` is the folder of the config file (relative launch paths resolve against it) and
+    /// `exp_dir` the experiment's output directory.
+    pub(crate) fn new(
+        c: &TorcsSection,
+        generalization_episodes: u32,
+        base: &Path,
+        exp_dir: &Path,
+    ) -> Result<Self, RunnerError> {
         if let Some((k, m)) = problems(c).into_iter().next() {
             let key = if k.is_empty() { "env.torcs".to_string() } else { format!("env.torcs.{k}") };
             return Err(build_err(&key, m));
         }
+        // An unresolvable `${prefix}` is a "not runnable here" problem, not a schema error: `check`
+        // reports it and `run` refuses before building (`Experiment::not_runnable`).
+        let resolved = c.resolved(base).unwrap_or_else(|_| c.clone());
+        let c = &resolved;
         let train = c.train.clone().check().map_err(|e| build_err("env.torcs.train", e))?;
         let test_cfg = match (&c.test, c.test_track) {
             (Some(t), _) => t.clone(),
@@ -138,14 +197,15 @@ impl TorcsBuilt {
             test_name,
             runs: c.test_runs,
             episodes: generalization_episodes,
-            slot: real.then(|| Arc::new(Mutex::new(None))),
+            slots: real.then(|| Mutex::new(BTreeMap::new())),
+            races_dir: exp_dir.join("torcs-races"),
             next_id: AtomicU64::new(0),
         })
     }
 
     /// True with a real server: evaluation takes the server over, so the training episode restarts.
     pub(crate) fn shares_server(&self) -> bool {
-        self.slot.is_some()
+        self.slots.is_some()
     }
 
     /// Names of the test rows: `<track>:1` … `<track>:<test_runs>`.
@@ -153,30 +213,42 @@ impl TorcsBuilt {
         (1..=self.runs).map(|i| format!("{}:{i}", self.test_name)).collect()
     }
 
-    fn env(&self, cfg: &ValidTorcsConfig, shift: u64) -> Result<Box<dyn Env>, RunnerError> {
+    /// `role` names the server log (`server-<role>.log` in the run directory).
+    fn env(&self, cfg: &ValidTorcsConfig, shift: u64, role: &str) -> Result<Box<dyn Env>, RunnerError> {
         let id = self.next_id.fetch_add(1, Ordering::Relaxed);
         let probe =
             |cfg: &ValidTorcsConfig| TorcsEnv::new(cfg.clone()).map_err(|e| build_err("env.torcs", e));
-        let (inner, spec) = match &self.slot {
+        let (inner, spec, cfg) = match &self.slots {
             None => {
                 let e = probe(cfg)?;
                 let spec = e.spec().clone();
-                (Inner::Own(Box::new(e)), spec)
+                (Inner::Own(Box::new(e)), spec, cfg.clone())
             }
             // Building a TorcsEnv without a simulator contacts nothing: only its spec is kept.
-            Some(slot) => (Inner::Shared(Arc::clone(slot)), probe(cfg)?.spec().clone()),
+            Some(slots) => {
+                let job = crate::job::job();
+                let log = crate::job::run_dir().map(|d| d.join(format!("server-{role}.log")));
+                let cfg = super::launch::for_job(cfg.get(), job, &self.races_dir, log)
+                    .and_then(|c| c.check().map_err(|e| e.to_string()))
+                    .map_err(|e| build_err("env.torcs", e))?;
+                let slot = {
+                    let mut g = slots.lock().map_err(|_| build_err("env.torcs", "server slots poisoned"))?;
+                    Arc::clone(g.entry(job).or_default())
+                };
+                (Inner::Shared(slot), probe(&cfg)?.spec().clone(), cfg)
+            }
         };
-        Ok(Box::new(Torcs { cfg: cfg.clone(), id, shift, spec, inner }))
+        Ok(Box::new(Torcs { cfg, id, shift, spec, inner }))
     }
 
     /// The training environment.
     pub(crate) fn train_env(&self) -> Result<Box<dyn Env>, RunnerError> {
-        self.env(&self.train, 0)
+        self.env(&self.train, 0, "train")
     }
 
     /// The evaluation environment (training track).
     pub(crate) fn eval_env(&self) -> Result<Box<dyn Env>, RunnerError> {
-        self.env(&self.train, 0)
+        self.env(&self.train, 0, "eval")
     }
 
     /// The environment of test row `layout` (`<track>:i`).
@@ -192,7 +264,7 @@ impl TorcsBuilt {
                     format!("unknown layout {layout:?}: this experiment has {}", self.layouts().join(", ")),
                 )
             })?;
-        self.env(&self.test, u64::from(i - 1) * u64::from(self.episodes))
+        self.env(&self.test, u64::from(i - 1) * u64::from(self.episodes), "test")
     }
 }
 
