@@ -75,7 +75,7 @@ fn quick_2d_end_to_end() {
             .collect();
         per_seed.push(v.iter().sum::<f64>() / v.len() as f64);
     }
-    let cell = report.arms[1].final_model.per_layout[2];
+    let cell = report.arms[1].generalization[0].final_model.per_layout[2];
     assert!((cell - (per_seed[0] + per_seed[1]) / 2.0).abs() < 1e-9);
     // A second run skips every finished run.
     assert!(run(&exp, false, None).iter().all(|s| *s == RunStatus::Skipped));
@@ -139,7 +139,7 @@ fn ablation_without_ddpg_arm_compares_pairwise() {
     let (report, _) = write_report(&exp, &Built::new(&exp).unwrap()).unwrap();
     assert_eq!(report.reference, None);
     // 4 arms → 6 pairs × (final, best).
-    assert_eq!(report.pairwise.len(), 12);
+    assert_eq!(report.comparisons.len(), 12);
     let md = std::fs::read_to_string(out.join("ablation-vigilance/report.md")).unwrap();
     assert!(md.contains("Pairwise Welch"), "{md}");
     assert!(md.contains("| FARTDDPG-rho0.5 | curiosity-FARTDDPG-rho0.5 | final |"), "{md}");

@@ -1,6 +1,6 @@
 //! Whole-run checkpoints: written atomically at every record and on a stop request.
 //!
-//! Layout (`checkpoint.bin`): header `ARTPRUN\0` v2, then a postcard [`Meta`] (plan, counters, records,
+//! Layout (`checkpoint.bin`): header `ARTPRUN\0` v3 (v3: records carry server_restarts), then a postcard [`Meta`] (plan, counters, records,
 //! best, streams), the current state vector, then each component's `Persist` state: agent (with its
 //! replay buffer), clusterer, shaper, environment (if resumable mid-episode).
 
@@ -15,7 +15,7 @@ use crate::train::{Best, Counters, Run, RunPlan, Streams};
 use crate::{Factory, RunnerError};
 
 const TAG: &[u8; 8] = b"ARTPRUN\0";
-const VERSION: u32 = 2;
+const VERSION: u32 = 3;
 /// File name of a run's checkpoint.
 pub const CHECKPOINT: &str = "checkpoint.bin";
 

@@ -132,14 +132,9 @@ pub enum RunnerError {
         /// What is wrong.
         message: String,
     },
-    /// Plotting failed.
-    #[error("plot {}: {message}", path.display())]
-    Plot {
-        /// The file.
-        path: PathBuf,
-        /// What went wrong.
-        message: String,
-    },
+    /// A result file or the report failed (the `report` crate).
+    #[error(transparent)]
+    Report(#[from] report::ReportError),
 }
 
 impl RunnerError {

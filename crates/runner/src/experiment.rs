@@ -226,6 +226,9 @@ pub fn generalize(run: &mut Run, factory: &dyn Factory) -> Result<Vec<EpisodeRow
                     reward: o.reward,
                     steps: o.steps,
                     collided: o.collided,
+                    path_length: None,
+                    max_distance: None,
+                    cells_visited: None,
                 });
             }
         }
@@ -234,7 +237,7 @@ pub fn generalize(run: &mut Run, factory: &dyn Factory) -> Result<Vec<EpisodeRow
 }
 
 /// Runs every (arm × seed) of `exp` on `opts.jobs` threads. The report is written separately
-/// ([`crate::report::write_report`]) once no run is interrupted.
+/// ([`crate::write_report`]) once no run is interrupted.
 ///
 /// # Errors
 /// The first run error (after every other run has finished or stopped).
@@ -249,6 +252,7 @@ pub fn run_experiment(
         .map_err(|e| RunnerError::Results { path: dir.join("experiment.toml"), message: e.to_string() })?;
     rl_core::io::write_atomic(&dir.join("experiment.toml"), text.as_bytes())
         .map_err(|e| RunnerError::io(dir.join("experiment.toml"), e))?;
+    crate::spec::write_spec(exp, factory, &dir)?;
     let all = plans(exp);
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<Option<Result<RunStatus, RunnerError>>>> =

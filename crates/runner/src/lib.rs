@@ -8,12 +8,12 @@ mod error;
 pub mod experiment;
 mod factory;
 mod locate;
-pub mod metrics;
-pub mod plot;
 mod progress;
-pub mod report;
-pub mod stats;
+pub mod spec;
 pub mod train;
+
+/// The per-run result files `metrics.csv` and `generalization.csv` (the `report` crate's formats).
+pub use report::files as metrics;
 
 pub use checkpoint::CHECKPOINT;
 pub use config::{
@@ -22,7 +22,8 @@ pub use config::{
 pub use error::{ConfigError, RunnerError};
 pub use experiment::{ExperimentOutcome, RunOptions, RunStatus, run_experiment};
 pub use factory::Factory;
-pub use report::{Report, write_report};
+pub use report::Report;
+pub use spec::write_report;
 pub use train::{Outcome, Run, RunPlan};
 
 #[cfg(test)]

@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use clap::{Parser, Subcommand, ValueEnum};
 use runner::build::{self, Built};
 use runner::metrics::Model;
-use runner::{Overrides, RunOptions, RunStatus, config, report};
+use runner::{Overrides, RunOptions, RunStatus, config};
 
 /// `println!` that ignores a closed stdout (e.g. `artpilot run … | head`) instead of panicking.
 macro_rules! outln {
@@ -88,6 +88,15 @@ enum Command {
         /// Which saved model.
         #[arg(long, value_enum, default_value = "final")]
         model: ModelArg,
+    },
+    /// Rebuilds report.md, summary.json and the figures of an experiment directory from its files.
+    Report {
+        /// The experiment directory, <out>/<name> (report-spec.json and ARM/seed-K/ results).
+        dir: PathBuf,
+        /// First write DIR/report-spec.json from this experiment file (for a directory from before
+        /// the spec existed; e.g. DIR/experiment.toml).
+        #[arg(long)]
+        config: Option<PathBuf>,
     },
     /// Draws a trained policy's trajectory on a layout (SVG, or PNG by extension).
     Render {
@@ -180,35 +189,16 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 );
                 return Ok(ExitCode::from(130));
             }
-            let (r, files) = report::write_report(&exp, &built)?;
-            outln!(
-                "\ngeneralization ({} layouts × {} episodes per seed; mean ± 95% CI over seeds):",
-                r.layouts.len(),
-                r.generalization_episodes
-            );
-            for a in &r.arms {
-                let p = |w: &Option<runner::stats::Welch>| {
-                    w.map_or(String::new(), |w| {
-                        format!(", p vs {} = {:.3}", r.reference.as_deref().unwrap_or("-"), w.p)
-                    })
-                };
-                outln!(
-                    "  {:<24} final {:>8.2} ± {:<7.2} best {:>8.2} ± {:<7.2}{}",
-                    a.name,
-                    a.final_model.summary.mean,
-                    a.final_model.summary.ci95,
-                    a.best_model.summary.mean,
-                    a.best_model.summary.ci95,
-                    p(&a.final_model.welch_vs_reference)
-                );
+            let (r, files) = runner::write_report(&exp, &built)?;
+            outln!("{}", report::console_summary(&r, &files));
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Report { dir, config } => {
+            if let Some(c) = config {
+                outln!("wrote {}", runner::spec::write_spec_from_config(&dir, &c)?.display());
             }
-            outln!("\nwrote:");
-            for f in files {
-                outln!("  {}", f.display());
-            }
-            for a in &r.arms {
-                outln!("avg_episode_reward[{}]: {:.2}", a.name, a.final_model.summary.mean);
-            }
+            let (r, files) = report::report_dir(&dir)?;
+            outln!("{}", report::console_summary(&r, &files));
             Ok(ExitCode::SUCCESS)
         }
         Command::Eval { run_dir, layout, episodes, model } => {

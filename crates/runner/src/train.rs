@@ -436,6 +436,7 @@ impl Run {
             categories: self.clusterer.as_ref().map_or(0, |c| c.n_categories() as u64),
             episodes: self.c.episodes,
             obs_clipped: self.c.obs_clipped,
+            server_restarts: self.c.server_restarts,
             wall_seconds: self.c.wall,
         };
         self.c.q_sum = 0.0;

@@ -120,6 +120,17 @@ fn run_stop_resume_eval_render() {
         "{stdout}"
     );
     assert!(a.join("quick-2d/report.md").exists() && a.join("quick-2d/avg_episode_reward.png").exists());
+    // report: rebuilt from the experiment directory's files alone, byte for byte; a directory
+    // without report-spec.json is refused, naming what is missing.
+    let md = std::fs::read(a.join("quick-2d/report.md")).unwrap();
+    std::fs::remove_file(a.join("quick-2d/report.md")).unwrap();
+    let rep = bin().arg("report").arg(a.join("quick-2d")).output().unwrap();
+    assert!(rep.status.success(), "{rep:?}");
+    assert_eq!(std::fs::read(a.join("quick-2d/report.md")).unwrap(), md);
+    let not = bin().arg("report").arg(&a).output().unwrap();
+    assert_eq!(not.status.code(), Some(2), "{not:?}");
+    let err = String::from_utf8(not.stderr).unwrap();
+    assert!(err.contains("report-spec.json is missing"), "{err}");
     // Stopped at step 250: exit 130, checkpoints; a plain rerun refuses; --resume finishes.
     let out_b = ["--out", b.to_str().unwrap()];
     let stopped = run(&[&common[..], &out_b, &["--stop-at-step", "250"]].concat());

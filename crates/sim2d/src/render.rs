@@ -1,5 +1,5 @@
 //! SVG and PNG pictures of layouts with the car, its sensor rays and a trajectory (feature
-//! `render`, plotters with the bundled DejaVu Sans font, so no system library is needed).
+//! `render`, plotters with the DejaVu Sans font of the `assets` crate, so no system library is needed).
 
 use std::path::Path;
 use std::sync::Once;
@@ -12,13 +12,12 @@ use crate::Sim2dError;
 use crate::geometry::{FIELD_SIZE, Pose, RAY_OFFSETS_DEG, World};
 use crate::layout::Layout;
 
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
 fn register_font() {
     REGISTER.call_once(|| {
         // The bundled font parses (checked by a test); a failure would only lose text.
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, assets::DEJAVU_SANS);
     });
 }
 

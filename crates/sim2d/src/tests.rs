@@ -31,6 +31,6 @@ fn sim2d_errors_convert_to_env_errors() {
 #[cfg(feature = "render")]
 #[test]
 fn bundled_font_parses() {
-    let bytes: &'static [u8] = include_bytes!("../assets/DejaVuSans.ttf");
+    let bytes: &'static [u8] = assets::DEJAVU_SANS;
     assert!(plotters::style::register_font("sans-serif", plotters::style::FontStyle::Normal, bytes).is_ok());
 }

@@ -1,5 +1,5 @@
 //! Figures 4–6: a metric against training steps, one line per arm (mean over seeds) with a band
-//! (the report uses the 95% CI of the mean), as SVG and PNG. Text uses the bundled DejaVu Sans (no system fonts needed).
+//! (the report uses the 95% CI of the mean), as SVG and PNG. Text uses DejaVu Sans from the `assets` crate (no system fonts needed).
 
 use std::path::Path;
 use std::sync::Once;
@@ -7,15 +7,14 @@ use std::sync::Once;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
-use crate::RunnerError;
+use crate::ReportError;
 
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
 fn register_font() {
     REGISTER.call_once(|| {
         // The bundled file is a valid TrueType font; a failure would only lose the text.
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, assets::DEJAVU_SANS);
     });
 }
 
@@ -52,19 +51,19 @@ const COLOURS: [RGBColor; 10] = [
 ///
 /// # Errors
 /// Drawing or I/O failures.
-pub fn figure(stem: &Path, title: &str, y_label: &str, series: &[Series]) -> Result<(), RunnerError> {
+pub fn figure(stem: &Path, title: &str, y_label: &str, series: &[Series]) -> Result<(), ReportError> {
     register_font();
     let svg = stem.with_extension("svg");
     let png = stem.with_extension("png");
     {
         let root = SVGBackend::new(&svg, (900, 560)).into_drawing_area();
         draw(root, title, y_label, series)
-            .map_err(|message| RunnerError::Plot { path: svg.clone(), message })?;
+            .map_err(|message| ReportError::Plot { path: svg.clone(), message })?;
     }
     {
         let root = BitMapBackend::new(&png, (900, 560)).into_drawing_area();
         draw(root, title, y_label, series)
-            .map_err(|message| RunnerError::Plot { path: png.clone(), message })?;
+            .map_err(|message| ReportError::Plot { path: png.clone(), message })?;
     }
     Ok(())
 }

@@ -1,0 +1,356 @@
+//! `report.md`: the tables and figures of a [`Report`] as Markdown.
+
+use std::fmt::Write as _;
+
+use crate::analysis::{ArmReport, ModelReport, Report, mean};
+use crate::files::Model;
+use crate::paper::paper_column;
+use crate::spec::{EnvKind, FamilySpec, ReportSpec};
+use crate::stats::Welch;
+
+fn f2(x: f64) -> String {
+    if x.is_finite() { format!("{x:.2}") } else { "n/a".into() }
+}
+
+fn pval(w: &Option<Welch>) -> String {
+    match w {
+        Some(w) if w.p < 1e-4 => format!("{:.1e} (t = {:.2}, df = {:.1})", w.p, w.t, w.df),
+        Some(w) => format!("{:.4} (t = {:.2}, df = {:.1})", w.p, w.t, w.df),
+        None => "n/a".into(),
+    }
+}
+
+fn family_title(r: &Report, f: &FamilySpec) -> String {
+    if r.families.len() > 1 { format!(" on `{}`", f.name) } else { String::new() }
+}
+
+fn intro(s: &mut String, r: &Report, spec: &ReportSpec) -> (&'static str, &'static str) {
+    let _ = writeln!(s, "# Experiment `{}`\n", r.experiment);
+    let (table, eq) = match spec.env {
+        EnvKind::Sim2d => ("Table 3", "eq. 13"),
+        EnvKind::Torcs | EnvKind::TorcsSimulator => {
+            if spec.env == EnvKind::TorcsSimulator {
+                let _ = writeln!(
+                    s,
+                    "> **This is torcs-link's loopback kinematic simulator (a test peer), not TORCS.** It \
+                     speaks the SCR protocol byte for byte, but the car, the tracks and so the reward scale \
+                     are its own. The paper's Table 4 numbers are printed beside ours for the shape of the \
+                     comparison only (different simulator, different reward scale).\n"
+                );
+            }
+            let _ = writeln!(
+                s,
+                "Rows \"Index\" 1–{n} are repeated test runs on the test track: index i, episode k starts \
+                 with seed eval.seed + (i − 1)·{g} + k (the simulator's start jitter; real TORCS ignores \
+                 it, so there the rows are repeated races from the same grid position).\n",
+                n = r.layouts.len(),
+                g = r.generalization_episodes
+            );
+            let _ = writeln!(
+                s,
+                "\"collisions\" below = episodes that ended terminally (damage, off the track, turned around \
+                 or stuck; reward −1), the rest were truncated at max_steps.\n"
+            );
+            ("Table 4", "eq. 15")
+        }
+    };
+    let _ = writeln!(
+        s,
+        "{} arms × {} seeds × {} training steps; a record every {} steps ({} greedy episodes on the \
+         training layout, evaluation jitter, seeds {}+k). Generalization: {} jittered episodes per layout, \
+         model and seed. All rewards are external ({eq}), whatever the arm learnt from.\n",
+        r.arms.len(),
+        spec.seeds.len(),
+        r.steps,
+        spec.eval.every,
+        spec.eval.episodes,
+        spec.eval.seed,
+        r.generalization_episodes
+    );
+    (table, eq)
+}
+
+fn layout_tables(s: &mut String, r: &Report, table: &str) {
+    for (fi, f) in r.families.iter().enumerate() {
+        let baseline = r.baseline_on(f);
+        for model in [Model::Final, Model::Best] {
+            let pick = |a: &ArmReport| a.generalization[fi].model(model).clone();
+            let _ = writeln!(
+                s,
+                "## Generalization{}, {} model (the paper's {table} shape; cells = mean over seeds)\n",
+                family_title(r, f),
+                model.as_str()
+            );
+            let mut head = String::from("| Index | layout |");
+            let mut rule = String::from("|---|---|");
+            for a in &r.arms {
+                let _ = write!(head, " {} |", a.name);
+                rule.push_str("---:|");
+            }
+            if let Some(b) = &r.baseline {
+                let _ = write!(head, " {} (baseline) |", b.name);
+                rule.push_str("---:|");
+            }
+            let _ = writeln!(s, "{head}\n{rule}");
+            for (i, l) in f.layouts.iter().enumerate() {
+                let mut row = format!("| {} | {l} |", i + 1);
+                for a in &r.arms {
+                    let _ = write!(row, " {} |", f2(pick(a).per_layout[i]));
+                }
+                if let Some(b) = &baseline {
+                    let _ = write!(row, " {} |", f2(b[i]));
+                }
+                let _ = writeln!(s, "{row}");
+            }
+            let mut avg = String::from("| **Avg** | |");
+            for a in &r.arms {
+                let _ = write!(avg, " **{}** |", f2(mean(&pick(a).per_layout)));
+            }
+            if let Some(b) = &baseline {
+                let _ = write!(avg, " {} |", f2(mean(b)));
+            }
+            let _ = writeln!(s, "{avg}\n");
+        }
+    }
+}
+
+fn summary_tables(s: &mut String, r: &Report) {
+    for (fi, f) in r.families.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "## Mean ± 95% CI over seeds{} (per seed: mean over every layout and episode)\n",
+            family_title(r, f)
+        );
+        let vs = match r.reference.as_deref() {
+            Some(a) => format!("Welch p vs {a}"),
+            None => "Welch p (no DDPG arm: see the pairwise table)".into(),
+        };
+        let traj = r.arms.iter().any(|a| {
+            let g = &a.generalization[fi];
+            g.final_model.trajectory.any() || g.best_model.trajectory.any()
+        });
+        let extra_head = if traj { " path length | max distance | cells visited |" } else { "" };
+        let extra_rule = if traj { "---:|---:|---:|" } else { "" };
+        let _ = writeln!(
+            s,
+            "| arm | model | seeds | mean ± 95% CI | min | max | collisions |{extra_head} {vs} |"
+        );
+        let _ = writeln!(s, "|---|---|---:|---:|---:|---:|---:|{extra_rule}---|");
+        for a in &r.arms {
+            let g = &a.generalization[fi];
+            for (m, mr) in [("final", &g.final_model), ("best", &g.best_model)] {
+                let model = if m == "final" { Model::Final } else { Model::Best };
+                let p = if r.reference.as_deref() == Some(a.name.as_str()) {
+                    "—".to_string()
+                } else {
+                    r.comparisons
+                        .iter()
+                        .find(|c| {
+                            c.family == f.name
+                                && c.model == model
+                                && c.a == a.name
+                                && Some(c.b.as_str()) == r.reference.as_deref()
+                        })
+                        .map_or("n/a".into(), |c| pval(&c.welch))
+                };
+                let _ = writeln!(
+                    s,
+                    "| {} | {m} | {} | {} ± {} | {} | {} | {:.0}% |{} {p} |",
+                    a.name,
+                    mr.summary.n,
+                    f2(mr.summary.mean),
+                    f2(mr.summary.ci95),
+                    f2(mr.summary.min),
+                    f2(mr.summary.max),
+                    100.0 * mr.collision_rate,
+                    if traj { trajectory_cells(mr) } else { String::new() }
+                );
+            }
+        }
+        if let (Some(b), Some(per)) = (&r.baseline, r.baseline_on(f)) {
+            let _ = writeln!(
+                s,
+                "| {} (baseline, scripted) | — | — | {} (mean over layouts) | {} | {} | |{} |",
+                b.name,
+                f2(mean(&per)),
+                f2(per.iter().copied().fold(f64::INFINITY, f64::min)),
+                f2(per.iter().copied().fold(f64::NEG_INFINITY, f64::max)),
+                if traj { " | | |" } else { "" }
+            );
+        }
+        let _ = writeln!(s);
+    }
+    if r.reference.is_none() && !r.comparisons.is_empty() {
+        let _ = writeln!(
+            s,
+            "## Pairwise Welch's t-tests (no DDPG arm)\n\n| a | b | model | p (a vs b) |\n|---|---|---|---|"
+        );
+        for c in &r.comparisons {
+            let _ = writeln!(s, "| {} | {} | {} | {} |", c.a, c.b, c.model.as_str(), pval(&c.welch));
+        }
+        let _ = writeln!(s);
+    }
+}
+
+fn trajectory_cells(m: &ModelReport) -> String {
+    let t = &m.trajectory;
+    format!(
+        " {} | {} | {} |",
+        t.path_length.map_or("—".into(), f2),
+        t.max_distance.map_or("—".into(), f2),
+        t.cells_visited.map_or("—".into(), |c| format!("{c:.1}"))
+    )
+}
+
+fn paper_table(s: &mut String, r: &Report) {
+    let Some(paper) = &r.paper else { return };
+    let fi = 0;
+    let _ = writeln!(s, "## The paper's table beside ours (final model)\n");
+    let _ = writeln!(
+        s,
+        "| Index | DDPG (paper) | FARTDDPG (paper) | Curiosity-FARTDDPG (paper) | ours: {} |",
+        r.arms.iter().map(|a| a.name.clone()).collect::<Vec<_>>().join(" | ours: ")
+    );
+    let _ = writeln!(s, "|---|---:|---:|---:|{}", "---:|".repeat(r.arms.len()));
+    let ours = |a: &ArmReport| a.generalization[fi].final_model.per_layout.clone();
+    for (i, row) in paper.iter().enumerate() {
+        let mut line = format!("| {} | {:.2} | {:.2} | {:.2} |", i + 1, row[0], row[1], row[2]);
+        for a in &r.arms {
+            let _ = write!(line, " {} |", f2(ours(a).get(i).copied().unwrap_or(f64::NAN)));
+        }
+        let _ = writeln!(s, "{line}");
+    }
+    let avg: Vec<f64> = (0..3).map(|c| mean(&paper.iter().map(|r| r[c]).collect::<Vec<_>>())).collect();
+    let mut line = format!("| **Avg** | {:.2} | {:.2} | {:.2} |", avg[0], avg[1], avg[2]);
+    for a in &r.arms {
+        let _ = write!(line, " {} |", f2(mean(&ours(a))));
+    }
+    let _ = writeln!(s, "{line}\n");
+    let _ =
+        writeln!(s, "Paper ordering (Avg): DDPG < FARTDDPG < curiosity-FARTDDPG. Ours (final-model Avg):");
+    let mut order: Vec<(&str, f64)> = r.arms.iter().map(|a| (a.name.as_str(), mean(&ours(a)))).collect();
+    order.sort_by(|x, y| x.1.total_cmp(&y.1));
+    let _ = writeln!(
+        s,
+        "{} (paper column by arm kind: {}).\n",
+        order.iter().map(|(n, v)| format!("{n} {}", f2(*v))).collect::<Vec<_>>().join(" < "),
+        r.arms
+            .iter()
+            .map(|a| format!(
+                "{} ↔ {}",
+                a.name,
+                ["DDPG", "FARTDDPG", "Curiosity-FARTDDPG"][paper_column(a.kind)]
+            ))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+}
+
+fn training(s: &mut String, r: &Report) {
+    let figs = if r.env.is_torcs() { "Figs. 7–9" } else { "Figs. 4–6" };
+    let _ = writeln!(s, "## Training ({figs}: mean over seeds, band = 95% CI of the mean)\n");
+    let _ = writeln!(
+        s,
+        "![avg_episode_reward](avg_episode_reward.svg)\n![q_loss](q_loss.svg)\n![policy_loss](policy_loss.svg)\n"
+    );
+    let restarts = r.arms.iter().any(|a| a.server_restarts.iter().any(|&n| n > 0));
+    let _ = writeln!(
+        s,
+        "| arm | last avg_episode_reward (mean) | categories at end | wall s per run (shared machine) |{}\n|---|---:|---:|---:|{}",
+        if restarts { " server restarts (per seed) |" } else { "" },
+        if restarts { "---|" } else { "" }
+    );
+    for a in &r.arms {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.1} | {:.1} |{}",
+            a.name,
+            f2(a.reward_curve.last().map_or(f64::NAN, |p| p.mean)),
+            a.final_categories,
+            a.wall_seconds,
+            if restarts {
+                format!(
+                    " {} ({}) |",
+                    a.server_restarts.iter().sum::<u64>(),
+                    a.server_restarts.iter().map(u64::to_string).collect::<Vec<_>>().join(", ")
+                )
+            } else {
+                String::new()
+            }
+        );
+    }
+    if restarts {
+        let _ = writeln!(
+            s,
+            "\nserver restarts: backend failures during training, each of which cut a training episode \
+             short (truncated) and restarted the server."
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nq_loss / policy_loss are means over the updates since the previous record; a record with no \
+         update (DDPG warm-up) has a blank cell in metrics.csv and is left out of the curves."
+    );
+}
+
+/// Renders `report.md`.
+pub fn markdown(r: &Report, spec: &ReportSpec) -> String {
+    let mut s = String::new();
+    let (table, _) = intro(&mut s, r, spec);
+    layout_tables(&mut s, r, table);
+    summary_tables(&mut s, r);
+    paper_table(&mut s, r);
+    training(&mut s, r);
+    s
+}
+
+/// A few lines for the terminal: each arm's generalization mean ± 95% CI (final and best model,
+/// per family), the files written, and `avg_episode_reward[arm]: X` (final model, first family).
+pub fn console_summary(r: &Report, files: &[std::path::PathBuf]) -> String {
+    let mut s = String::new();
+    for (fi, f) in r.families.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "generalization on {} ({} layouts × {} episodes per seed; mean ± 95% CI over seeds):",
+            f.name,
+            f.layouts.len(),
+            r.generalization_episodes
+        );
+        for a in &r.arms {
+            let g = &a.generalization[fi];
+            let p = r
+                .comparisons
+                .iter()
+                .find(|c| {
+                    c.family == f.name
+                        && c.model == Model::Final
+                        && c.a == a.name
+                        && r.reference.as_deref() == Some(c.b.as_str())
+                })
+                .and_then(|c| c.welch)
+                .map_or(String::new(), |w| format!(", p vs {} = {:.3}", c_ref(r), w.p));
+            let _ = writeln!(
+                s,
+                "  {:<24} final {:>8.2} ± {:<7.2} best {:>8.2} ± {:<7.2}{p}",
+                a.name,
+                g.final_model.summary.mean,
+                g.final_model.summary.ci95,
+                g.best_model.summary.mean,
+                g.best_model.summary.ci95,
+            );
+        }
+    }
+    let _ = writeln!(s, "\nwrote:");
+    for f in files {
+        let _ = writeln!(s, "  {}", f.display());
+    }
+    for a in &r.arms {
+        let m = a.generalization.first().map_or(f64::NAN, |g| g.final_model.summary.mean);
+        let _ = writeln!(s, "avg_episode_reward[{}]: {m:.2}", a.name);
+    }
+    s.trim_end().to_string()
+}
+
+fn c_ref(r: &Report) -> &str {
+    r.reference.as_deref().unwrap_or("-")
+}
