@@ -176,9 +176,9 @@ fn launched_servers_one_port_per_job_and_no_survivors() {
 #[test]
 fn a_server_that_hangs_mid_episode_is_an_event_not_the_end() {
     let out = tmp("torcs-crash");
-    // The server stops answering after 60 steps of every race: each training episode is cut short
+    // The server stops answering after 30 steps of every race: each training episode is cut short
     // (truncated), the server relaunched, and the run finishes with the restarts counted.
-    let exp = launched(&out, 31311, Some(60));
+    let exp = launched(&out, 31311, Some(30));
     assert!(run(&exp, false, None).iter().all(|s| *s == RunStatus::Finished));
     for dir in run_dirs(&exp) {
         let m = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
@@ -187,8 +187,8 @@ fn a_server_that_hangs_mid_episode_is_an_event_not_the_end() {
         assert_eq!(header.last(), Some(&"wall_seconds"));
         let last: Vec<&str> = m.lines().last().unwrap().split(',').collect();
         let restarts: u64 = last[col].parse().unwrap();
-        // 400 steps in episodes of at most 60 steps ⇒ at least 6 cut short (plus the evaluations).
-        assert!(restarts >= 6, "{m}");
+        // 400 steps in episodes of at most 30 steps ⇒ at least 13 cut short (plus the evaluations).
+        assert!(restarts >= 13, "{m}");
     }
     assert!(port_is_free(31311) && port_is_free(31312));
     std::fs::remove_dir_all(&out).unwrap();
