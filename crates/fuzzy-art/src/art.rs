@@ -1,17 +1,26 @@
 //! The Fuzzy ART network: storage, search, learning.
 
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use pulp::Arch;
 
+use crate::equations::{
+    check_input_values, choice_denominator, fuzzy_min, in_unit, intersection_norm, learned, match_criterion,
+    match_of,
+};
 use crate::error::FuzzyArtError;
 use crate::float::{CAP_QUANTUM, Float, private::Scan};
 use crate::params::FuzzyArtValidParams;
 
-/// The outcome of presenting one input (the generic form of [`rl_core::Resonance`]).
+/// The outcome of presenting one input (the generic form of `rl_core::Resonance`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FuzzyResonance<F> {
     /// Winning category J (0-based).
     pub category: usize,
-    /// Match M_J = |I ∧ w_J| / d before learning (1 for a new category).
+    /// Match P_J = min(|I ∧ w_J| / d, 1) before learning (1 for a new category), always in [0, 1].
+    ///
+    /// The clamp only removes rounding above 1 (f32: 1 + 1 ulp when |I ∧ w_J| rounds above d) and is
+    /// counted by [`FuzzyArt::match_clamped`]; it changes no vigilance decision, label or weight.
     pub match_value: F,
     /// The category was committed by this input.
     pub created: bool,
@@ -22,12 +31,15 @@ pub struct FuzzyResonance<F> {
 /// Fuzzy ART (Carpenter, Grossberg & Rosen 1991) over inputs x ∈ [0, 1]^d, complement-coded as
 /// I = (x, 1 − x).
 ///
-/// - choice (eq. 1) T_j = |I ∧ w_j| / (α + |w_j|), categories searched in decreasing T_j, equal T_j
-///   to the lower index;
-/// - match (eq. 3) M_j = |I ∧ w_j| / d, the first category with M_j ≥ ρ resonates;
-/// - learning w_J ← β (I ∧ w_J) + (1 − β) w_J, evaluated as written (no fused multiply-add);
+/// - choice (eq. 1, [`crate::choice`]) T_j = |I ∧ w_j| / (α + |w_j|), categories searched in
+///   decreasing T_j, equal T_j to the lower index;
+/// - match (eq. 3, [`crate::match_value`]) M_j = |I ∧ w_j| / d, the first category with M_j ≥ ρ
+///   ([`crate::match_criterion`]) resonates;
+/// - learning (eq. 4, [`crate::learning_update`]) w_J ← β (I ∧ w_J) + (1 − β) w_J, evaluated as
+///   written (no fused multiply-add);
 /// - no resonance: a new category w = I (or, at `max_categories`, the best-choice category learns
-///   and the result says `resonant = false`).
+///   and the result says `resonant = false`);
+/// - the reported match value is min(M_J, 1), each clamp counted ([`FuzzyArt::match_clamped`]).
 ///
 /// Every sum runs in index order i = 0..2d−1, so an `f64` model reproduces artlib 0.1.12's
 /// compiled `FuzzyART` label for label and weight for weight.
@@ -51,7 +63,19 @@ pub struct FuzzyArt<F: Float> {
     theta: F,
     dim: F,
     one_minus_beta: F,
+    /// Reported match values clamped from above 1 to 1.
+    clamped: ClampCount,
     pub(crate) arch: Arch,
+}
+
+/// A count that `&self` methods (`classify`) can increment; relaxed atomics, only the total matters.
+#[derive(Debug, Default)]
+struct ClampCount(AtomicU64);
+
+impl Clone for ClampCount {
+    fn clone(&self) -> Self {
+        Self(AtomicU64::new(self.0.load(Ordering::Relaxed)))
+    }
 }
 
 impl<F: Float> FuzzyArt<F> {
@@ -74,8 +98,20 @@ impl<F: Float> FuzzyArt<F> {
             w: Vec::new(),
             dens: Vec::new(),
             dim,
+            clamped: ClampCount::default(),
             arch: Arch::new(),
         })
+    }
+
+    /// How many reported match values were clamped from above 1 to exactly 1 (by `learn`,
+    /// `classify` and `fit`; rounding only, see [`FuzzyResonance::match_value`]). Saved with the model.
+    pub fn match_clamped(&self) -> u64 {
+        self.clamped.0.load(Ordering::Relaxed)
+    }
+
+    /// Sets the clamp count (restoring a saved model).
+    pub(crate) fn set_match_clamped(&mut self, count: u64) {
+        *self.clamped.0.get_mut() = count;
     }
 
     /// The checked parameters.
@@ -101,17 +137,13 @@ impl<F: Float> FuzzyArt<F> {
     /// Checks that `x` has length d and every component is finite and in [0, 1].
     ///
     /// # Errors
-    /// [`FuzzyArtError::InputLength`] or [`FuzzyArtError::InputOutOfRange`] naming the index and value.
+    /// [`FuzzyArtError::Length`] (`what: "input"`) or [`FuzzyArtError::InputOutOfRange`] naming the
+    /// index and value.
     pub fn check_input(&self, x: &[F]) -> Result<(), FuzzyArtError> {
         if x.len() != self.input_dim {
-            return Err(FuzzyArtError::InputLength { got: x.len(), expected: self.input_dim });
+            return Err(FuzzyArtError::Length { what: "input", got: x.len(), expected: self.input_dim });
         }
-        for (index, &v) in x.iter().enumerate() {
-            if !(v >= F::ZERO && v <= F::ONE) {
-                return Err(FuzzyArtError::InputOutOfRange { index, value: v.to_f64() });
-            }
-        }
-        Ok(())
+        check_input_values(x)
     }
 
     /// Writes the complement coding I = (x, 1 − x) of `x` into `out` (length 2d).
@@ -121,7 +153,7 @@ impl<F: Float> FuzzyArt<F> {
     pub fn encode(&self, x: &[F], out: &mut [F]) -> Result<(), FuzzyArtError> {
         self.check_input(x)?;
         if out.len() != self.state_dim() {
-            return Err(FuzzyArtError::OutputLength { got: out.len(), expected: self.state_dim() });
+            return Err(FuzzyArtError::Length { what: "output", got: out.len(), expected: self.state_dim() });
         }
         let (a, b) = out.split_at_mut(self.input_dim);
         for ((o, c), &v) in a.iter_mut().zip(b.iter_mut()).zip(x) {
@@ -140,7 +172,7 @@ impl<F: Float> FuzzyArt<F> {
             return Err(FuzzyArtError::UnknownCategory { category, count: self.n });
         }
         if out.len() != self.state_dim() {
-            return Err(FuzzyArtError::OutputLength { got: out.len(), expected: self.state_dim() });
+            return Err(FuzzyArtError::Length { what: "output", got: out.len(), expected: self.state_dim() });
         }
         for (i, o) in out.iter_mut().enumerate() {
             *o = self.w[i * self.cap + category];
@@ -177,7 +209,8 @@ impl<F: Float> FuzzyArt<F> {
             Some(j) => (j, true),
             None => (scan.best, false),
         };
-        Ok(FuzzyResonance { category, match_value: self.match_value(x, category), created: false, resonant })
+        let match_value = self.report_match(self.match_value(x, category));
+        Ok(FuzzyResonance { category, match_value, created: false, resonant })
     }
 
     /// Trains online on a row-major data set (`rows.len()` a multiple of d) for `epochs` passes in
@@ -221,7 +254,7 @@ impl<F: Float> FuzzyArt<F> {
     }
 
     fn check_rows(&self, rows: &[F]) -> Result<(), FuzzyArtError> {
-        if rows.len() % self.input_dim != 0 {
+        if !rows.len().is_multiple_of(self.input_dim) {
             return Err(FuzzyArtError::RowsLength { len: rows.len(), input_dim: self.input_dim });
         }
         for (row, x) in rows.chunks_exact(self.input_dim).enumerate() {
@@ -239,38 +272,52 @@ impl<F: Float> FuzzyArt<F> {
         }
         let scan = self.scan(x);
         if let Some(j) = scan.resonant {
-            let match_value = self.update(x, j);
+            let raw = self.update(x, j);
+            let match_value = self.report_match(raw);
             return FuzzyResonance { category: j, match_value, created: false, resonant: true };
         }
         match self.params.max_categories() {
             Some(max) if self.n >= max.get() => {
                 let j = scan.best;
-                let match_value = self.update(x, j);
+                let raw = self.update(x, j);
+                let match_value = self.report_match(raw);
                 FuzzyResonance { category: j, match_value, created: false, resonant: false }
             }
             _ => self.commit(x),
         }
     }
 
-    fn scan(&self, x: &[F]) -> Scan {
+    /// The SIMD choice pass over all categories (best choice, and best passing vigilance).
+    pub(crate) fn scan(&self, x: &[F]) -> Scan {
         F::scan(self.arch, x, &self.w, self.cap, &self.dens, self.n, self.theta)
     }
 
-    /// M_j = |I ∧ w_j| / d, the sum in index order.
-    fn match_value(&self, x: &[F], j: usize) -> F {
-        let (d, cap) = (self.input_dim, self.cap);
-        let mut s = F::ZERO;
-        for (i, &v) in x.iter().enumerate() {
-            s += fuzzy_min(v, self.w[i * cap + j]);
-        }
-        for (i, &v) in x.iter().enumerate() {
-            s += fuzzy_min(F::ONE - v, self.w[(d + i) * cap + j]);
-        }
-        s / self.dim
+    /// The cached choice denominator α + |w_j| of category j.
+    #[cfg(test)]
+    pub(crate) fn choice_den(&self, j: usize) -> F {
+        self.dens[j]
     }
 
-    /// w_j ← β (I ∧ w_j) + (1 − β) w_j, |w_j| recomputed in index order; returns the match
-    /// M_j = |I ∧ w_j| / d of the weights before the update (the same sum as [`Self::match_value`]).
+    /// M_j = |I ∧ w_j| / d, the sum in index order (as [`crate::match_value`]).
+    fn match_value(&self, x: &[F], j: usize) -> F {
+        let cap = self.cap;
+        match_of(intersection_norm(x, |i| self.w[i * cap + j]), self.dim)
+    }
+
+    /// The reported match value: min(m, 1), a clamp counted (m ≥ 0 always: a sum of minima of
+    /// values in [0, 1]).
+    fn report_match(&self, m: F) -> F {
+        if m > F::ONE {
+            self.clamped.0.fetch_add(1, Ordering::Relaxed);
+            F::ONE
+        } else {
+            m
+        }
+    }
+
+    /// w_j ← β (I ∧ w_j) + (1 − β) w_j (as [`crate::learning_update`]), |w_j| recomputed in index
+    /// order; returns the raw match M_j = |I ∧ w_j| / d of the weights before the update (the same
+    /// sum as [`Self::match_value`]).
     fn update(&mut self, x: &[F], j: usize) -> F {
         let (d, cap) = (self.input_dim, self.cap);
         let (beta, keep) = (self.params.learning_rate(), self.one_minus_beta);
@@ -280,7 +327,7 @@ impl<F: Float> FuzzyArt<F> {
             let old = *slot;
             let m = fuzzy_min(input, old);
             num += m;
-            let new = beta * m + keep * old;
+            let new = learned(m, old, beta, keep);
             *slot = new;
             norm += new;
         };
@@ -290,8 +337,8 @@ impl<F: Float> FuzzyArt<F> {
         for (i, &v) in x.iter().enumerate() {
             step(&mut self.w[(d + i) * cap + j], F::ONE - v);
         }
-        self.dens[j] = self.params.choice() + norm;
-        num / self.dim
+        self.dens[j] = choice_denominator(self.params.choice(), norm);
+        match_of(num, self.dim)
     }
 
     /// Commits a new category w = I.
@@ -311,7 +358,7 @@ impl<F: Float> FuzzyArt<F> {
             self.w[(d + i) * cap + j] = c;
             norm += c;
         }
-        self.dens[j] = self.params.choice() + norm;
+        self.dens[j] = choice_denominator(self.params.choice(), norm);
         self.n += 1;
         FuzzyResonance { category: j, match_value: F::ONE, created: true, resonant: true }
     }
@@ -354,7 +401,7 @@ impl<F: Float> FuzzyArt<F> {
             }
             let mut norm = F::ZERO;
             for (i, &v) in p.iter().enumerate() {
-                if !(v >= F::ZERO && v <= F::ONE) {
+                if !in_unit(v) {
                     return Err(FuzzyArtError::Model {
                         detail: format!("category {j} weight {i} = {v} is not a finite value in [0, 1]"),
                     });
@@ -362,23 +409,17 @@ impl<F: Float> FuzzyArt<F> {
                 art.w[i * cap + j] = v;
                 norm += v;
             }
-            art.dens[j] = art.params.choice() + norm;
+            art.dens[j] = choice_denominator(art.params.choice(), norm);
         }
         art.n = n;
         Ok(art)
     }
 }
 
-/// `std::min(a, b)` of C++: `b` if `b < a`, else `a` (the same value whenever they compare equal).
-#[inline]
-fn fuzzy_min<F: Float>(a: F, b: F) -> F {
-    if b < a { b } else { a }
-}
-
-/// The smallest `num >= 0` with fl(num / d) ≥ ρ (fl(num / d) is monotonic in num, so the match test
-/// `num / d >= rho` is exactly `num >= theta`).
+/// The smallest `num >= 0` with `match_criterion(fl(num / d), ρ)` (fl(num / d) is monotonic in num,
+/// so the match test on M = num / d is exactly `num >= theta`).
 pub(crate) fn match_threshold<F: Float>(rho: F, dim: F) -> F {
-    let passes = |num: F| num / dim >= rho;
+    let passes = |num: F| match_criterion(match_of(num, dim), rho);
     let mut t = rho * dim;
     while !passes(t) {
         t = t.next_above();

@@ -37,12 +37,14 @@ pub enum FuzzyArtError {
     /// `input_dim` is zero.
     #[error("input_dim must be at least 1")]
     ZeroInputDim,
-    /// An input has the wrong number of components.
-    #[error("input has length {got}, expected input_dim = {expected}")]
-    InputLength {
+    /// A slice has the wrong length (`what`: `input`, `output` or `weight`).
+    #[error("{what} has length {got}, expected {expected}")]
+    Length {
+        /// What was checked.
+        what: &'static str,
         /// Length given.
         got: usize,
-        /// The model's `input_dim`.
+        /// Length wanted (d for an input, 2d for an output or a weight vector).
         expected: usize,
     },
     /// An input component is NaN, infinite or outside [0, 1].
@@ -85,13 +87,13 @@ pub enum FuzzyArtError {
         /// Categories committed.
         count: usize,
     },
-    /// An output buffer has the wrong length.
-    #[error("output has length {got}, expected {expected}")]
-    OutputLength {
-        /// Length given.
-        got: usize,
-        /// Length wanted.
-        expected: usize,
+    /// A weight component given to an equation function is NaN, infinite or outside [0, 1].
+    #[error("weight[{index}] = {value} is not a finite value in [0, 1]")]
+    WeightOutOfRange {
+        /// Component index (0..2d).
+        index: usize,
+        /// The value (widened exactly to f64).
+        value: f64,
     },
     /// Invalid parameters (in a saved model).
     #[error(transparent)]

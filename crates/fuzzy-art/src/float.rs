@@ -6,7 +6,7 @@ use std::ops::{Add, AddAssign, Div, Mul, Sub};
 
 use pulp::{Arch, Simd, WithSimd};
 
-/// The model's float type: `f32` (the RL path, [`rl_core::Real`]) or `f64` (reference comparisons).
+/// The model's float type: `f32` (the RL path, rl-core's `Real`) or `f64` (reference comparisons).
 ///
 /// Sealed: it cannot be implemented outside this crate.
 pub trait Float:

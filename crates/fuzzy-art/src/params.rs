@@ -11,7 +11,7 @@ use crate::float::{Float, deserialize_float};
 /// [`FuzzyArtParams::check`].
 ///
 /// Floats are parsed from the text straight into `F` (for `f32`, `0.9` becomes the `f32` nearest
-/// 0.9). Unknown keys are an error; missing keys take the defaults of DESIGN §3:
+/// 0.9). Unknown keys are an error; missing keys take the defaults of docs/DESIGN.md §3:
 ///
 /// ```toml
 /// vigilance = 0.9        # ρ ∈ [0, 1]
@@ -87,20 +87,47 @@ impl<F: Float> FuzzyArtParams<F> {
                 return Err(ParamsError::NotANumber { field });
             }
         }
-        let rho = self.vigilance.to_f64();
-        if !(0.0..=1.0).contains(&rho) {
-            return Err(ParamsError::Vigilance { value: rho });
-        }
-        let alpha = self.choice.to_f64();
-        if !(alpha > 0.0 && alpha.is_finite()) {
-            return Err(ParamsError::Choice { value: alpha });
-        }
-        let beta = self.learning_rate.to_f64();
-        if !(beta > 0.0 && beta <= 1.0) {
-            return Err(ParamsError::LearningRate { value: beta });
-        }
+        check_vigilance(self.vigilance)?;
+        check_choice(self.choice)?;
+        check_learning_rate(self.learning_rate)?;
         Ok(FuzzyArtValidParams(self))
     }
+}
+
+/// Checks a vigilance ρ ∈ [0, 1].
+pub(crate) fn check_vigilance<F: Float>(rho: F) -> Result<(), ParamsError> {
+    let rho = rho.to_f64();
+    if rho.is_nan() {
+        return Err(ParamsError::NotANumber { field: "vigilance" });
+    }
+    if !(0.0..=1.0).contains(&rho) {
+        return Err(ParamsError::Vigilance { value: rho });
+    }
+    Ok(())
+}
+
+/// Checks a choice parameter α > 0, finite (also used by [`crate::choice`]).
+pub(crate) fn check_choice<F: Float>(alpha: F) -> Result<(), ParamsError> {
+    let alpha = alpha.to_f64();
+    if alpha.is_nan() {
+        return Err(ParamsError::NotANumber { field: "choice" });
+    }
+    if !(alpha > 0.0 && alpha.is_finite()) {
+        return Err(ParamsError::Choice { value: alpha });
+    }
+    Ok(())
+}
+
+/// Checks a learning rate β ∈ (0, 1] (also used by [`crate::learning_update`]).
+pub(crate) fn check_learning_rate<F: Float>(beta: F) -> Result<(), ParamsError> {
+    let beta = beta.to_f64();
+    if beta.is_nan() {
+        return Err(ParamsError::NotANumber { field: "learning_rate" });
+    }
+    if !(beta > 0.0 && beta <= 1.0) {
+        return Err(ParamsError::LearningRate { value: beta });
+    }
+    Ok(())
 }
 
 /// Parameters that passed [`FuzzyArtParams::check`]; the only way to build a [`crate::FuzzyArt`].

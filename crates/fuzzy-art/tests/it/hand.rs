@@ -157,7 +157,10 @@ fn tiny_data_set_as_worked_in_the_readme() {
 fn bad_inputs_are_errors_naming_index_and_value() {
     let mut a = art(0.9, 1.0, 3);
     assert_eq!(a.classify(&[0.1, 0.2, 0.3]).unwrap_err(), FuzzyArtError::Empty);
-    assert_eq!(a.learn(&[0.1, 0.2]).unwrap_err(), FuzzyArtError::InputLength { got: 2, expected: 3 });
+    assert_eq!(
+        a.learn(&[0.1, 0.2]).unwrap_err(),
+        FuzzyArtError::Length { what: "input", got: 2, expected: 3 }
+    );
     assert_eq!(
         a.learn(&[0.1, 1.5, 0.3]).unwrap_err(),
         FuzzyArtError::InputOutOfRange { index: 1, value: 1.5 }
@@ -182,7 +185,7 @@ fn bad_inputs_are_errors_naming_index_and_value() {
     let mut out = [0.0; 5];
     assert_eq!(
         a.encode(&[0.1, 0.2, 0.3], &mut out).unwrap_err(),
-        FuzzyArtError::OutputLength { got: 5, expected: 6 }
+        FuzzyArtError::Length { what: "output", got: 5, expected: 6 }
     );
     let mut out = [0.0; 6];
     a.encode(&[0.25, 0.5, 1.0], &mut out).unwrap();
@@ -202,4 +205,40 @@ fn fit_epochs_return_last_epoch_labels() {
     assert_eq!(b.fit(TINY.as_flattened(), 2).unwrap(), second);
     assert_eq!(once, [0, 1, 0, 0, 2, 1, 0, 1, 2, 3]);
     assert_eq!(a.prototypes(), b.prototypes());
+}
+
+/// The f32 input x = (0, 0, 0.07) (0.07 the f32 nearest, 0.0700000002980232): committed as w = I, then
+/// presented again, so M = |I ∧ I| / 3 = |I| / 3 with |I| summed in f32 in index order:
+/// 0 + 0 + 0.07 = 0.0700000003; + 1 = 1.07000005245 (rounded); + 1 = 2.07000017166 (rounded, a tie to
+/// even); + fl(1 − 0.07) = 0.930000007153 gives 3.00000017881 exactly, which rounds to 3.00000023842.
+/// So |I| = 3 + 1 ulp and M = fl(3.00000023842 / 3) = 1.00000011921 = 1 + 1 ulp.
+#[test]
+fn f32_match_above_one_is_clamped_to_exactly_one_and_counted() {
+    let x = [0.0f32, 0.0, 0.07];
+    let one_up = f32::from_bits(1.0f32.to_bits() + 1);
+    let mut enc = [0.0f32; 6];
+    let p = FuzzyArtParams::<f32>::default().check().unwrap();
+    let mut a = FuzzyArt::new(p, 3).unwrap();
+    a.encode(&x, &mut enc).unwrap();
+    assert_eq!(fuzzy_art::match_value(&x, &enc).unwrap(), one_up, "eq. 3 evaluated in f32: 1 + 1 ulp");
+    let r = a.learn(&x).unwrap();
+    assert_eq!((r.created, r.match_value, a.match_clamped()), (true, 1.0, 0), "a commit reports 1 itself");
+    let r = a.learn(&x).unwrap();
+    assert_eq!((r.category, r.created, r.resonant), (0, false, true));
+    assert_eq!(r.match_value.to_bits(), 1.0f32.to_bits(), "reported exactly 1.0");
+    assert_eq!(a.match_clamped(), 1);
+    assert_eq!(a.prototypes()[0], enc.to_vec(), "w ← I ∧ w = I: unchanged");
+    let c = a.classify(&x).unwrap();
+    assert_eq!((c.category, c.match_value.to_bits(), a.match_clamped()), (0, 1.0f32.to_bits(), 2));
+    // The clamp decides nothing: ρ = 1 still resonates (M = 1 + ε ≥ 1 ⇔ 1 ≥ 1).
+    let p1 = FuzzyArtParams::<f32>::default().vigilance(1.0).check().unwrap();
+    let mut a1 = FuzzyArt::new(p1, 3).unwrap();
+    a1.learn(&x).unwrap();
+    let r = a1.learn(&x).unwrap();
+    assert_eq!((r.category, r.created, r.match_value, a1.match_clamped()), (0, false, 1.0, 1));
+    // fit counts too; a clone carries the count.
+    let mut b = FuzzyArt::new(p, 3).unwrap();
+    b.fit(&[x, x, x].concat(), 2).unwrap();
+    assert_eq!((b.n_categories(), b.match_clamped()), (1, 5));
+    assert_eq!(b.clone().match_clamped(), 5);
 }

@@ -191,11 +191,11 @@ fn invariants_hold_on_random_runs() {
             let now = art.prototypes();
             for (j, w) in now.iter().enumerate() {
                 assert!(w.iter().all(|&v| (0.0..=1.0).contains(&v)), "prototype {j} in [0,1]");
-                if beta == 1.0 {
-                    if let Some(old) = prev.get(j) {
-                        let old: &Vec<f64> = old;
-                        assert!(w.iter().zip(old).all(|(a, b)| a <= b), "β = 1: weights never grow");
-                    }
+                if beta == 1.0
+                    && let Some(old) = prev.get(j)
+                {
+                    let old: &Vec<f64> = old;
+                    assert!(w.iter().zip(old).all(|(a, b)| a <= b), "β = 1: weights never grow");
                 }
             }
             prev = now;

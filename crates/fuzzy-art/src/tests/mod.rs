@@ -190,3 +190,5 @@ fn simd_path_equals_scalar_fallback() {
     simd_equals_scalar::<f32>(|v| v as f32, |v| u64::from(v.to_bits()));
     simd_equals_scalar::<f64>(|v| v, f64::to_bits);
 }
+
+mod equations;

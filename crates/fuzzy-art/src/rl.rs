@@ -1,73 +1,20 @@
-//! serde save/load of a trained model, and the rl-core traits for `FuzzyArt<f32>`.
+//! The rl-core integration (feature `rl`): [`rl_core::Clusterer`] and [`rl_core::Persist`] for
+//! `FuzzyArt<f32>`, and conversions into rl-core's types.
 
 use std::io::{Read, Write};
 
-use rl_core::persist::{
-    read_f32s, read_header, read_u64, read_value, write_f32s, write_header, write_u64, write_value,
-};
+use rl_core::persist::{read_f32s, read_u64, read_value, write_f32s, write_header, write_u64, write_value};
 use rl_core::{ClusterError, Clusterer, PersistError, Real, Resonance};
-use serde::{Deserialize, Serialize};
 
 use crate::art::{FuzzyArt, FuzzyResonance};
 use crate::error::FuzzyArtError;
-use crate::float::{Exact, Float};
 use crate::params::FuzzyArtParams;
 
-/// Version of the serde model format ([`FuzzyArt`]'s `Serialize`).
-pub const MODEL_FORMAT_VERSION: u32 = 1;
-/// Version of the [`rl_core::Persist`] state format.
-const STATE_VERSION: u32 = 1;
+/// Version of the [`rl_core::Persist`] state format: 2 adds the clamp count (version 1 still loads,
+/// with a count of 0).
+const STATE_VERSION: u32 = 2;
 const STATE_TAG: &[u8; 8] = b"FUZZYART";
-
-/// The serde shape of a trained model: `{ format_version, params, input_dim, weights }`, weights one
-/// list of 2d values per category.
-#[derive(Serialize, Deserialize)]
-#[serde(deny_unknown_fields, bound(serialize = "F: Float", deserialize = "F: Float"))]
-struct Model<F> {
-    format_version: u32,
-    params: FuzzyArtParams<F>,
-    input_dim: usize,
-    weights: Vec<Vec<Exact<F>>>,
-}
-
-impl<F: Float> Serialize for FuzzyArt<F> {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        Model {
-            format_version: MODEL_FORMAT_VERSION,
-            params: self.params.params(),
-            input_dim: self.input_dim,
-            weights: self.prototypes().into_iter().map(|p| p.into_iter().map(Exact).collect()).collect(),
-        }
-        .serialize(s)
-    }
-}
-
-impl<'de, F: Float> Deserialize<'de> for FuzzyArt<F> {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let m = Model::<F>::deserialize(d)?;
-        model_into_art(m).map_err(serde::de::Error::custom)
-    }
-}
-
-fn model_into_art<F: Float>(m: Model<F>) -> Result<FuzzyArt<F>, FuzzyArtError> {
-    if m.format_version != MODEL_FORMAT_VERSION {
-        return Err(FuzzyArtError::Model {
-            detail: format!("format_version {}, expected {MODEL_FORMAT_VERSION}", m.format_version),
-        });
-    }
-    let params = m.params.check()?;
-    let n = m.weights.len();
-    FuzzyArt::from_prototypes(
-        params,
-        m.input_dim,
-        m.weights
-            .into_iter()
-            .map(|p| p.into_iter().map(|e| e.0).collect::<Vec<F>>())
-            .collect::<Vec<_>>()
-            .into_iter(),
-    )
-    .inspect(|a| debug_assert_eq!(a.n_categories(), n))
-}
+const WHAT: &str = "fuzzy-art";
 
 impl From<FuzzyResonance<f32>> for Resonance {
     fn from(r: FuzzyResonance<f32>) -> Self {
@@ -83,12 +30,7 @@ impl From<FuzzyResonance<f32>> for Resonance {
 impl From<FuzzyArtError> for ClusterError {
     fn from(e: FuzzyArtError) -> Self {
         match e {
-            FuzzyArtError::InputLength { got, expected } => {
-                ClusterError::Length { what: "input", got, expected }
-            }
-            FuzzyArtError::OutputLength { got, expected } => {
-                ClusterError::Length { what: "output", got, expected }
-            }
+            FuzzyArtError::Length { what, got, expected } => ClusterError::Length { what, got, expected },
             FuzzyArtError::InputOutOfRange { index, value } => ClusterError::InputOutOfRange { index, value },
             FuzzyArtError::Empty => ClusterError::Empty,
             FuzzyArtError::UnknownCategory { category, count } => {
@@ -129,22 +71,41 @@ impl Clusterer for FuzzyArt<f32> {
     }
 }
 
-/// State: header, params (postcard), input_dim, category count, then the weights category-major as
-/// raw `f32` bits; |w_j| is recomputed on load (in index order, so bit-identical).
+/// State: header (tag, version 2), params (postcard), input_dim, clamp count, category count, then
+/// the weights category-major as raw `f32` bits; |w_j| is recomputed on load (in index order, so
+/// bit-identical). A version-1 state (no clamp count) loads with a count of 0.
+///
+/// ```
+/// use fuzzy_art::prelude::*; // the rl-core traits come with fuzzy-art: no rl-core dependency needed
+///
+/// let params = FuzzyArtParams::<f32>::default().vigilance(0.75).check().unwrap();
+/// let mut art = FuzzyArt::new(params, 2).unwrap();
+/// let r: Resonance = Clusterer::learn(&mut art, &[0.25, 0.5]).unwrap();
+/// assert!(r.created);
+/// let mut state = Vec::new();
+/// art.save_state(&mut state).unwrap();
+///
+/// let mut boxed: Box<dyn Clusterer> = Box::new(FuzzyArt::new(params, 2).unwrap());
+/// boxed.load_state(&mut state.as_slice()).unwrap();
+/// assert_eq!((boxed.n_categories(), boxed.state_dim()), (1, 4));
+/// let mut w = [0.0; 4];
+/// boxed.write_prototype(0, &mut w).unwrap();
+/// assert_eq!(w, [0.25, 0.5, 0.75, 0.5]);
+/// ```
 impl rl_core::Persist for FuzzyArt<f32> {
     fn save_state(&self, w: &mut dyn Write) -> Result<(), PersistError> {
         write_header(w, STATE_TAG, STATE_VERSION)?;
         write_value(w, &self.params.params())?;
         write_u64(w, self.input_dim as u64)?;
+        write_u64(w, self.match_clamped())?;
         write_u64(w, self.n_categories() as u64)?;
         let flat: Vec<f32> = self.prototypes().concat();
         write_f32s(w, &flat)
     }
 
     fn load_state(&mut self, r: &mut dyn Read) -> Result<(), PersistError> {
-        const WHAT: &str = "fuzzy-art";
         let bad = |detail: String| PersistError::Format { what: WHAT, detail };
-        read_header(r, STATE_TAG, STATE_VERSION, WHAT)?;
+        let version = read_versioned_header(r)?;
         let params: FuzzyArtParams<f32> = read_value(r, WHAT)?;
         if params != self.params.params() {
             return Err(bad(format!("saved with {params:?}, this network has {:?}", self.params.params())));
@@ -156,6 +117,7 @@ impl rl_core::Persist for FuzzyArt<f32> {
                 self.input_dim
             )));
         }
+        let match_clamped = if version >= 2 { read_u64(r)? } else { 0 };
         let n = read_u64(r)?;
         let two_d = 2 * self.input_dim;
         let max = usize::try_from(n)
@@ -166,13 +128,39 @@ impl rl_core::Persist for FuzzyArt<f32> {
         if flat.len() != max {
             return Err(bad(format!("{} weights for {n} categories of {two_d}", flat.len())));
         }
-        let restored = FuzzyArt::from_prototypes(
+        let mut restored = FuzzyArt::from_prototypes(
             self.params,
             self.input_dim,
             flat.chunks_exact(two_d).map(<[f32]>::to_vec).collect::<Vec<_>>().into_iter(),
         )
         .map_err(|e| bad(e.to_string()))?;
+        restored.set_match_clamped(match_clamped);
         *self = restored;
         Ok(())
     }
+}
+
+/// Reads the header [`write_header`] wrote and returns its version, 1 or [`STATE_VERSION`] (rl-core's
+/// `read_header` accepts exactly one version).
+fn read_versioned_header(r: &mut dyn Read) -> Result<u32, PersistError> {
+    let mut head = [0u8; 12];
+    r.read_exact(&mut head)?;
+    if &head[..8] != STATE_TAG {
+        return Err(PersistError::Format {
+            what: WHAT,
+            detail: format!(
+                "tag {:?}, expected {:?}",
+                String::from_utf8_lossy(&head[..8]),
+                String::from_utf8_lossy(STATE_TAG)
+            ),
+        });
+    }
+    let version = u32::from_le_bytes([head[8], head[9], head[10], head[11]]);
+    if version != 1 && version != STATE_VERSION {
+        return Err(PersistError::Format {
+            what: WHAT,
+            detail: format!("format version {version}, expected 1 or {STATE_VERSION}"),
+        });
+    }
+    Ok(version)
 }
