@@ -32,7 +32,7 @@ pub enum CuriosityError {
         /// Length of w_J.
         prototype: usize,
     },
-    /// A value fed to the shaper is NaN or infinite.
+    /// The external reward or a component of I or w_J is NaN or infinite.
     #[error("{what} is not finite: {value}")]
     NonFinite {
         /// Which input.
@@ -40,7 +40,7 @@ pub enum CuriosityError {
         /// The value.
         value: f64,
     },
-    /// The match value P_J is outside [0, 1].
+    /// The match value P_J is outside [0, 1] or NaN (no tolerance: a clusterer reports P_J in [0, 1]).
     #[error("match value P_J = {value} is outside [0, 1]")]
     MatchOutOfRange {
         /// The value.

@@ -6,7 +6,18 @@ mod shaper;
 
 pub use error::{CuriosityError, ParamsError};
 pub use params::{CuriosityParams, CuriosityValidParams, Weights};
-pub use shaper::{MATCH_ROUNDING, PrototypeCuriosity, RewardShaper, ShapeInput, Shaped, curiosity_distance};
+/// The rl-core crate whose types the shaper's API uses, so users need no dependency of their own.
+pub use rl_core;
+pub use shaper::{PrototypeCuriosity, RewardShaper, ShapeInput, Shaped, curiosity_distance};
+
+/// What a user of the shaper calls: its main types, the `RewardShaper` and `Persist` traits (so their
+/// methods are in scope) and `Resonance`.
+pub mod prelude {
+    pub use crate::{
+        CuriosityParams, CuriosityValidParams, PrototypeCuriosity, RewardShaper, ShapeInput, Shaped, Weights,
+    };
+    pub use rl_core::{Persist, Real, Resonance};
+}
 
 #[cfg(test)]
 mod tests;

@@ -40,7 +40,8 @@ pub trait RewardShaper: Persist + Send {
     /// Shapes one step's reward (and updates any running statistics).
     ///
     /// # Errors
-    /// Inputs of different lengths, non-finite values or a match value outside [0, 1].
+    /// Inputs of different lengths, non-finite values, or a match value outside [0, 1] or NaN
+    /// ([`CuriosityError::MatchOutOfRange`]).
     fn shape(&mut self, input: ShapeInput<'_>) -> Result<Shaped, CuriosityError>;
 }
 
@@ -96,21 +97,14 @@ impl PrototypeCuriosity {
     }
 }
 
-/// How far above 1 a match value may be and still be read as P_J = 1 (f32 rounding of |I ∧ w| / |I|).
-pub const MATCH_ROUNDING: f64 = 1e-5;
-
 impl RewardShaper for PrototypeCuriosity {
     fn shape(&mut self, input: ShapeInput<'_>) -> Result<Shaped, CuriosityError> {
         if !input.external.is_finite() {
             return Err(CuriosityError::NonFinite { what: "external reward", value: input.external });
         }
+        // P_J is a match value in [0, 1] (rl_core::Resonance guarantees it; Fuzzy ART clamps its
+        // rounding to 1 and counts it): anything else, NaN included, is refused, never clamped.
         let p = f64::from(input.resonance.match_value);
-        if !p.is_finite() {
-            return Err(CuriosityError::NonFinite { what: "match value", value: p });
-        }
-        // A clusterer's f32 match |I ∧ w| / |I| can round to just above 1 (Fuzzy ART sums in f32):
-        // within MATCH_ROUNDING it is P_J = 1; anything further out is an error.
-        let p = if p > 1.0 && p <= 1.0 + MATCH_ROUNDING { 1.0 } else { p };
         if !(0.0..=1.0).contains(&p) {
             return Err(CuriosityError::MatchOutOfRange { value: p });
         }

@@ -102,6 +102,18 @@ fn bad_inputs_are_errors() {
         Err(CuriosityError::Length { encoded: 4, prototype: 3 })
     );
     assert_eq!(sh.shape(input(1.0, 1.5)), Err(CuriosityError::MatchOutOfRange { value: 1.5 }));
+    assert_eq!(sh.shape(input(1.0, -0.25)), Err(CuriosityError::MatchOutOfRange { value: -0.25 }));
+    assert!(matches!(
+        sh.shape(input(1.0, f32::NAN)),
+        Err(CuriosityError::MatchOutOfRange { value }) if value.is_nan()
+    ));
+    assert_eq!(
+        sh.shape(input(1.0, f32::INFINITY)),
+        Err(CuriosityError::MatchOutOfRange { value: f64::INFINITY })
+    );
+    let msg = sh.shape(input(1.0, 1.5)).unwrap_err().to_string();
+    assert!(msg.contains("P_J = 1.5") && msg.contains("outside [0, 1]"), "{msg}");
+    assert_eq!(sh.count(), 0, "refused steps are not counted");
     assert!(matches!(sh.shape(input(f64::NAN, 0.5)), Err(CuriosityError::NonFinite { .. })));
     let nan = [f32::NAN, 0.0, 0.0, 0.0];
     assert!(matches!(
@@ -148,10 +160,33 @@ fn send_sync() {
 }
 
 #[test]
-fn match_one_ulp_above_one_is_p_one_and_further_out_is_an_error() {
-    // 1 + 1 ulp in f32 (Fuzzy ART's f32 rounding): P_J = 1, so r = 1·r_ext + 0·C = r_ext exactly.
+fn match_one_ulp_above_one_is_an_error_and_the_bounds_are_accepted() {
+    // No tolerance: 1 + 1 ulp is outside [0, 1] (Fuzzy ART reports min(M, 1) itself, counted).
     let above = f32::from_bits(1.0f32.to_bits() + 1);
-    let out = paper().shape(input(1.0, above)).unwrap();
+    assert_eq!(
+        paper().shape(input(1.0, above)),
+        Err(CuriosityError::MatchOutOfRange { value: f64::from(above) })
+    );
+    let below = f32::from_bits(0.0f32.to_bits() | 0x8000_0001); // the smallest negative f32
+    assert!(matches!(paper().shape(input(1.0, below)), Err(CuriosityError::MatchOutOfRange { .. })));
+    // P_J = 1: η = 1, ξ = 0, r = r_ext exactly; P_J = 0: η = 0, ξ = 1, r = C.
+    let out = paper().shape(input(1.0, 1.0)).unwrap();
     assert_eq!((out.eta, out.xi, out.reward), (1.0, 0.0, 1.0));
-    assert!(matches!(paper().shape(input(1.0, 1.001)), Err(CuriosityError::MatchOutOfRange { .. })));
+    let out = paper().shape(input(1.0, 0.0)).unwrap();
+    assert_eq!((out.eta, out.xi, out.reward), (0.0, 1.0, out.raw_curiosity));
+    assert!((out.reward - C).abs() < 1e-15);
+}
+
+#[test]
+fn prelude_brings_the_traits() {
+    use crate::prelude::*;
+    let mut sh = PrototypeCuriosity::new(CuriosityParams::default().check().unwrap());
+    let r = Resonance { category: 0, match_value: 0.75, created: false, resonant: true };
+    let i: [Real; 4] = I;
+    sh.shape(ShapeInput { external: 0.0, resonance: r, encoded: &i, prototype: &W }).unwrap();
+    let mut state = Vec::new();
+    sh.save_state(&mut state).unwrap();
+    let mut back = PrototypeCuriosity::new(CuriosityParams::default().check().unwrap());
+    back.load_state(&mut state.as_slice()).unwrap();
+    assert_eq!(back.count(), 1);
 }
