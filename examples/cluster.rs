@@ -1,4 +1,4 @@
-//! Fuzzy ART on a CSV file, in f64 (the reference precision; DESIGN §3).
+//! Fuzzy ART on a CSV file, in f64 (the reference precision; docs/DESIGN.md §3).
 //!
 //! ```text
 //! cargo run --release --example cluster -- --rho R --alpha A --beta B [--epochs E] [--weights W.csv] DATA.csv
