@@ -310,7 +310,7 @@ impl Run {
                 }
                 return Err(e);
             }
-            if self.c.step % self.plan.every == 0 || self.c.step == self.plan.steps {
+            if self.c.step.is_multiple_of(self.plan.every) || self.c.step == self.plan.steps {
                 wall(&mut self.c);
                 self.record()?;
                 if self.shares_server && !self.c.need_reset {
@@ -319,7 +319,7 @@ impl Run {
                 }
                 self.checkpoint()?;
             }
-            if self.c.step % 1000 == 0 {
+            if self.c.step.is_multiple_of(1000) {
                 progress(self.c.step);
             }
         }

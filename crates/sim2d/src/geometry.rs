@@ -202,11 +202,11 @@ impl World {
             let mut best = range;
             let mut hit = false;
             for &id in ids {
-                if let Some(t) = self.boxes[id as usize].cast_local_ray(&ray, best, true) {
-                    if t < best {
-                        best = t;
-                        hit = true;
-                    }
+                if let Some(t) = self.boxes[id as usize].cast_local_ray(&ray, best, true)
+                    && t < best
+                {
+                    best = t;
+                    hit = true;
                 }
             }
             *o = if hit { (best / range).clamp(0.0, 1.0) } else { 1.0 };

@@ -75,27 +75,20 @@ fn algorithm1_feeds_prototypes_and_shaped_rewards() {
 }
 
 #[test]
-fn match_value_one_ulp_above_one_is_rounded_back_larger_is_an_error() {
-    let dir = tmp("pj");
+fn match_value_outside_unit_interval_is_an_error_even_by_one_ulp() {
+    // Clusterers guarantee P_J ∈ [0, 1] (fuzzy-art clamps and counts f32 rounding); a clusterer that
+    // breaks the contract stops the run with the shaper's error, however small the excess.
     let stop = AtomicBool::new(false);
-    // 1 + 1 ulp (f32 rounding in Fuzzy ART): treated as P_J = 1 → reward = external (eq. 11).
-    let log = Log::default();
-    *log.match_value.lock().unwrap() = Some(1.0 + f32::EPSILON);
-    let f = FakeFactory { log: log.clone(), kinds: vec![Kind::Curious] };
-    let mut run = Run::new(plan(&dir, 0, 7, 7), &f).unwrap();
-    run.train(&stop, None, &|_| {}).unwrap();
-    let rewards: Vec<f64> = log.transitions.lock().unwrap().iter().map(|t| t.reward).collect();
-    assert_eq!(rewards, [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0]);
-    // Clearly outside [0, 1]: the shaper's error.
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    let log = Log::default();
-    *log.match_value.lock().unwrap() = Some(1.01);
-    let f = FakeFactory { log, kinds: vec![Kind::Curious] };
-    let mut run = Run::new(plan(&dir, 0, 7, 7), &f).unwrap();
-    let e = run.train(&stop, None, &|_| {}).expect_err("P_J = 1.01 is refused").to_string();
-    assert!(e.contains("outside [0, 1]"), "{e}");
-    std::fs::remove_dir_all(&dir).unwrap();
+    for p in [1.0 + f32::EPSILON, 1.01, -0.01] {
+        let dir = tmp("pj");
+        let log = Log::default();
+        *log.match_value.lock().unwrap() = Some(p);
+        let f = FakeFactory { log, kinds: vec![Kind::Curious] };
+        let mut run = Run::new(plan(&dir, 0, 7, 7), &f).unwrap();
+        let e = run.train(&stop, None, &|_| {}).expect_err("P_J outside [0, 1] is refused").to_string();
+        assert!(e.contains("[0, 1]"), "{p}: {e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }
 
 #[test]
