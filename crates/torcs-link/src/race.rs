@@ -233,3 +233,75 @@ pub fn write_race_file_for_index(src: &Path, index: u32, dst: &Path) -> Result<(
     let out = race_file_for_index(&xml, index)?;
     rl_core::io::write_atomic(dst, out.as_bytes()).map_err(|e| io(dst, e))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const ALPINE: &str = include_str!("../tests/data/race-alpine-1.xml");
+    const RUUDSKOGEN: &str = include_str!("../tests/data/race-ruudskogen.xml");
+
+    #[test]
+    fn shipped_race_files_get_index_k_and_nothing_else_changes() {
+        for xml in [ALPINE, RUUDSKOGEN] {
+            assert!(xml.contains(r#"<attnum name="idx" val="0"/>"#));
+            for k in [0, 3, 9] {
+                let out = race_file_for_index(xml, k).unwrap();
+                // Exactly the two values change, by hand: "0" becomes "k" in both lines.
+                let expected = xml
+                    .replace(r#"<attnum name="idx" val="0"/>"#, &format!(r#"<attnum name="idx" val="{k}"/>"#))
+                    .replace(
+                        r#"<attnum name="focused idx" val="0"/>"#,
+                        &format!(r#"<attnum name="focused idx" val="{k}"/>"#),
+                    );
+                assert_eq!(out, expected);
+                // Idempotent and reversible.
+                assert_eq!(race_file_for_index(&out, 0).unwrap(), xml);
+            }
+        }
+        assert_eq!((scr_port(0), scr_port(7)), (3001, 3008));
+    }
+
+    #[test]
+    fn bad_files_and_indices_are_typed_errors() {
+        assert_eq!(race_file_for_index(ALPINE, 10), Err(RaceFileError::Index { index: 10 }));
+        let no_scr = ALPINE.replace(r#"val="scr_server"/>"#, r#"val="berniw"/>"#);
+        assert_eq!(race_file_for_index(&no_scr, 1), Err(RaceFileError::Drivers { found: 0 }));
+        let two = ALPINE.replace(
+            "  </section>\n</params>",
+            "    <section name=\"2\">\n      <attnum name=\"idx\" val=\"1\"/>\n      \
+             <attstr name=\"module\" val=\"scr_server\"/>\n    </section>\n  </section>\n</params>",
+        );
+        assert_ne!(two, ALPINE);
+        assert_eq!(race_file_for_index(&two, 1), Err(RaceFileError::Drivers { found: 2 }));
+        let cut = &ALPINE[..ALPINE.len() - 30];
+        assert!(matches!(race_file_for_index(cut, 1), Err(RaceFileError::Malformed { .. })));
+        let open_tag = ALPINE.replace("<attnum name=\"idx\" val=\"0\"/>", "<attnum name=\"idx\" val=\"0");
+        assert!(matches!(race_file_for_index(&open_tag, 1), Err(RaceFileError::Malformed { .. })));
+    }
+
+    #[test]
+    fn a_focused_other_module_keeps_its_focused_idx() {
+        let other = ALPINE.replace(
+            r#"<attstr name="focused module" val="scr_server"/>"#,
+            r#"<attstr name="focused module" val="berniw"/>"#,
+        );
+        let out = race_file_for_index(&other, 4).unwrap();
+        assert!(out.contains(r#"<attnum name="focused idx" val="0"/>"#));
+        assert!(out.contains(r#"<attnum name="idx" val="4"/>"#));
+    }
+
+    #[test]
+    fn write_race_file_writes_atomically_and_names_missing_files() {
+        let dir = std::env::temp_dir().join(format!("torcs-link-race-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let src = dir.join("race.xml");
+        std::fs::write(&src, ALPINE).unwrap();
+        let dst = dir.join("race-5.xml");
+        write_race_file_for_index(&src, 5, &dst).unwrap();
+        assert_eq!(std::fs::read_to_string(&dst).unwrap(), race_file_for_index(ALPINE, 5).unwrap());
+        let e = write_race_file_for_index(&dir.join("missing.xml"), 5, &dst).unwrap_err();
+        assert!(matches!(&e, RaceFileError::Io { path, .. } if path.ends_with("missing.xml")), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -68,7 +68,7 @@ fn relaunch_ends_the_old_group_and_frees_the_port() {
             }
             groups.push(pgid);
         }
-        assert_eq!(env.launches(), 3);
+        assert_eq!(env.launches(), 3, "{:?}", env.last_failure());
         assert_eq!(env.server_restarts(), 0, "a planned relaunch is no restart after a failure");
         drop(env);
         assert_all_gone(&m, groups.last().copied(), port, Duration::ZERO);

@@ -1,16 +1,13 @@
 //! Process control: the `scr-sim` binary as a launched server, killed by handle and relaunched.
 
-use std::net::UdpSocket;
 use std::num::NonZeroU32;
 use std::time::{Duration, Instant};
 
+mod common;
+
+use common::free_port;
 use rl_core::Env;
 use torcs_link::{LaunchConfig, Reset, TorcsConfig, TorcsEnv};
-
-/// A loopback port that was free a moment ago (the child binds it).
-fn free_port() -> u16 {
-    UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
-}
 
 fn launch(port: u16, extra: &[&str]) -> LaunchConfig {
     let mut args: Vec<String> = vec!["--port".into(), port.to_string()];

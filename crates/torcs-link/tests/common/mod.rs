@@ -8,9 +8,18 @@ use std::time::{Duration, Instant};
 
 use torcs_link::{LaunchConfig, TorcsConfig, group_alive, port_is_free};
 
-/// A loopback port that was free a moment ago (the server binds it).
+/// A UDP port that was free a moment ago (the server binds it), below the kernel's ephemeral range
+/// (32768–60999) so that no client socket of a parallel test can take it in between.
 pub(crate) fn free_port() -> u16 {
-    UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+    use std::sync::atomic::{AtomicU32, Ordering};
+    static NEXT: AtomicU32 = AtomicU32::new(0);
+    let base = 20_000 + (std::process::id() % 400) * 25;
+    loop {
+        let port = (base + NEXT.fetch_add(1, Ordering::Relaxed) % 10_000) as u16;
+        if UdpSocket::bind(("0.0.0.0", port)).is_ok() {
+            return port;
+        }
+    }
 }
 
 /// A marker unique to this test process and `tag`, put into the server's environment.
