@@ -1,8 +1,10 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!DOCTYPE params SYSTEM "params.dtd">
-<!-- Race configuration for: torcs -r /ABSOLUTE/PATH/TO/this-file.xml (artpilot resolves it)
-     One scr_server car (index 0, UDP port 3001) alone on road track alpine-1.
-     artpilot rewrites idx (and the port 3001 + idx) for each parallel job. -->
+<!-- TORCS 1.3.7 + scr_server race file: run it with   torcs -r /ABSOLUTE/PATH/TO/race-alpine-1.xml
+     (console mode, no window; the path must be absolute and end in .xml).
+     One scr_server car alone on road track alpine-1, 20 laps. The car is scr_server robot index 0, which
+     listens on UDP port 3001; robot k listens on 3001 + k: torcs_link::race_file_for_index(xml, k)
+     rewrites "idx" and "focused idx" below so that job k of a run gets its own server. -->
 <params name="Quick Race">
   <section name="Header">
     <attstr name="name" val="Quick Race"/>
