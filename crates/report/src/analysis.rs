@@ -8,7 +8,7 @@ use serde::Serialize;
 use crate::ReportError;
 use crate::files::{self, EpisodeRow, MetricsRow, Model};
 use crate::spec::{ArmKind, EnvKind, FamilySpec, ReportSpec};
-use crate::stats::{self, Summary, Welch};
+use crate::stats::{self, MannWhitney, Summary, WelchDifference};
 
 /// Statistics of one model kind (final or best) of one arm on one generalization family.
 #[derive(Clone, Debug, Serialize)]
@@ -17,10 +17,14 @@ pub struct ModelReport {
     pub per_layout: Vec<f64>,
     /// Per layout: each seed's mean return on it (the values behind `per_layout`).
     pub per_layout_seeds: Vec<Vec<f64>>,
+    /// Per layout: the seeded percentile bootstrap 95% CI of `per_layout` (the figure's whiskers).
+    pub per_layout_bootstrap_ci95: Vec<Option<(f64, f64)>>,
     /// Per seed: its mean return over every layout of the family and episode (the independent unit).
     pub per_seed: Vec<f64>,
     /// Mean ± t-based 95% CI over seeds of `per_seed`.
     pub summary: Summary,
+    /// The seeded percentile bootstrap 95% CI of the mean of `per_seed`.
+    pub bootstrap_ci95: Option<(f64, f64)>,
     /// Fraction of the family's generalization episodes that ended in a collision.
     pub collision_rate: f64,
     /// Means over the episodes of the optional trajectory measures (when generalization.csv has them).
@@ -81,6 +85,8 @@ pub struct CurvePoint {
     pub max: f64,
     /// Half-width of the t-based 95% CI of the mean over seeds (NaN with one seed).
     pub ci95: f64,
+    /// The seeded percentile bootstrap 95% CI of the mean over seeds (the figures' band).
+    pub bootstrap_ci95: (f64, f64),
 }
 
 /// One arm's results.
@@ -109,7 +115,7 @@ pub struct ArmReport {
 }
 
 /// One comparison of arm `a` with arm `b` (the reference arm, or every other arm without one) on
-/// a family's per-seed means.
+/// a family's per-seed means (the seed is the independent unit).
 #[derive(Clone, Debug, Serialize)]
 pub struct Comparison {
     /// The family.
@@ -120,8 +126,28 @@ pub struct Comparison {
     pub a: String,
     /// Arm b (the reference).
     pub b: String,
-    /// Welch's test of a against b.
-    pub welch: Option<Welch>,
+    /// Seeds of a and b.
+    pub n: (usize, usize),
+    /// mean(a) − mean(b) with its Welch 95% CI and Welch's test (t, df, two-sided p).
+    pub difference: Option<WelchDifference>,
+    /// Hedges' g (pooled-SD standardised difference, exact small-sample correction).
+    pub hedges_g: Option<f64>,
+    /// The two-sided Mann–Whitney U test (exact or normal approximation: see its `method`).
+    pub mann_whitney: Option<MannWhitney>,
+    /// Welch's p, Holm–Bonferroni adjusted over the family's comparisons (both models).
+    pub welch_p_holm: Option<f64>,
+    /// Mann–Whitney p, Holm–Bonferroni adjusted over the same comparisons.
+    pub mann_whitney_p_holm: Option<f64>,
+    /// The smallest true difference a two-sided Welch test at α = 0.05 detects with power 0.8,
+    /// given the observed SDs and n (noncentral t).
+    pub detectable_difference: Option<f64>,
+}
+
+impl Comparison {
+    /// Welch's two-sided p, unadjusted.
+    pub fn welch_p(&self) -> Option<f64> {
+        self.difference.map(|d| d.test.p)
+    }
 }
 
 /// The scripted baseline's mean return per layout.
@@ -164,7 +190,7 @@ pub(crate) fn mean(v: &[f64]) -> f64 {
     if v.is_empty() { f64::NAN } else { v.iter().sum::<f64>() / v.len() as f64 }
 }
 
-fn curve(runs: &[Vec<MetricsRow>], get: impl Fn(&MetricsRow) -> Option<f64>) -> Vec<CurvePoint> {
+fn curve(runs: &[Vec<MetricsRow>], what: &str, get: impl Fn(&MetricsRow) -> Option<f64>) -> Vec<CurvePoint> {
     let mut by_step: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
     for rows in runs {
         for r in rows {
@@ -177,7 +203,17 @@ fn curve(runs: &[Vec<MetricsRow>], get: impl Fn(&MetricsRow) -> Option<f64>) -> 
         .into_iter()
         .map(|(step, v)| {
             let s = stats::summary(&v);
-            CurvePoint { step, n: s.n, mean: s.mean, min: s.min, max: s.max, ci95: s.ci95 }
+            let boot =
+                stats::bootstrap_mean_ci(&v, &format!("{what}/{step}")).unwrap_or((f64::NAN, f64::NAN));
+            CurvePoint {
+                step,
+                n: s.n,
+                mean: s.mean,
+                min: s.min,
+                max: s.max,
+                ci95: s.ci95,
+                bootstrap_ci95: boot,
+            }
         })
         .collect()
 }
@@ -190,7 +226,7 @@ where
     if v.is_empty() { None } else { Some(mean(&v)) }
 }
 
-fn model_report(episodes: &[Vec<EpisodeRow>], layouts: &[String], model: Model) -> ModelReport {
+fn model_report(episodes: &[Vec<EpisodeRow>], layouts: &[String], model: Model, what: &str) -> ModelReport {
     let mut per_layout_seeds: Vec<Vec<f64>> = vec![Vec::new(); layouts.len()];
     let mut per_seed = Vec::new();
     let (mut coll, mut total) = (0usize, 0usize);
@@ -214,10 +250,17 @@ fn model_report(episodes: &[Vec<EpisodeRow>], layouts: &[String], model: Model) 
     }
     // cells_visited is a u64 count; as f64 its mean is exact below 2^53.
     let cells: Vec<f64> = all.iter().filter_map(|r| r.cells_visited.map(|c| c as f64)).collect();
+    let what = format!("{what}/{}", model.as_str());
     ModelReport {
         per_layout: per_layout_seeds.iter().map(|v| mean(v)).collect(),
+        per_layout_bootstrap_ci95: per_layout_seeds
+            .iter()
+            .zip(layouts)
+            .map(|(v, l)| stats::bootstrap_mean_ci(v, &format!("{what}/{l}")))
+            .collect(),
         per_layout_seeds,
         summary: stats::summary(&per_seed),
+        bootstrap_ci95: stats::bootstrap_mean_ci(&per_seed, &format!("{what}/per-seed")),
         per_seed,
         collision_rate: if total == 0 { f64::NAN } else { coll as f64 / total as f64 },
         trajectory: Trajectory {
@@ -295,13 +338,25 @@ pub fn build_report(dir: &Path, spec: &ReportSpec) -> Result<Report, ReportError
                 .iter()
                 .map(|f| FamilyModels {
                     family: f.name.clone(),
-                    final_model: model_report(&episodes, &f.layouts, Model::Final),
-                    best_model: model_report(&episodes, &f.layouts, Model::Best),
+                    final_model: model_report(
+                        &episodes,
+                        &f.layouts,
+                        Model::Final,
+                        &format!("{}/{}", a.name, f.name),
+                    ),
+                    best_model: model_report(
+                        &episodes,
+                        &f.layouts,
+                        Model::Best,
+                        &format!("{}/{}", a.name, f.name),
+                    ),
                 })
                 .collect(),
-            reward_curve: curve(&metrics_runs, |r| Some(r.avg_episode_reward)),
-            q_loss_curve: curve(&metrics_runs, |r| r.q_loss),
-            policy_loss_curve: curve(&metrics_runs, |r| r.policy_loss),
+            reward_curve: curve(&metrics_runs, &format!("{}/avg_episode_reward", a.name), |r| {
+                Some(r.avg_episode_reward)
+            }),
+            q_loss_curve: curve(&metrics_runs, &format!("{}/q_loss", a.name), |r| r.q_loss),
+            policy_loss_curve: curve(&metrics_runs, &format!("{}/policy_loss", a.name), |r| r.policy_loss),
             wall_seconds: last(&|r| r.wall_seconds),
             final_categories: last(&|r| r.categories as f64),
             server_restarts: metrics_runs.iter().map(|r| r.last().map_or(0, |r| r.server_restarts)).collect(),
@@ -319,18 +374,34 @@ pub fn build_report(dir: &Path, spec: &ReportSpec) -> Result<Report, ReportError
                 }
             }
         }
+        let first = comparisons.len();
         for &(i, j) in &pairs {
             for model in [Model::Final, Model::Best] {
-                let (a, b) =
-                    (arms[i].generalization[fi].model(model), arms[j].generalization[fi].model(model));
+                let (a, b) = (
+                    &arms[i].generalization[fi].model(model).per_seed,
+                    &arms[j].generalization[fi].model(model).per_seed,
+                );
                 comparisons.push(Comparison {
                     family: f.name.clone(),
                     model,
                     a: arms[i].name.clone(),
                     b: arms[j].name.clone(),
-                    welch: stats::welch(&a.per_seed, &b.per_seed),
+                    n: (a.len(), b.len()),
+                    difference: stats::welch_difference(a, b),
+                    hedges_g: stats::hedges_g(a, b),
+                    mann_whitney: stats::mann_whitney(a, b),
+                    welch_p_holm: None,
+                    mann_whitney_p_holm: None,
+                    detectable_difference: stats::detectable_difference(a, b, 0.05, 0.8),
                 });
             }
+        }
+        let family = &mut comparisons[first..];
+        let welch = stats::holm(&family.iter().map(Comparison::welch_p).collect::<Vec<_>>());
+        let mw = stats::holm(&family.iter().map(|c| c.mann_whitney.map(|m| m.p)).collect::<Vec<_>>());
+        for ((c, w), m) in family.iter_mut().zip(welch).zip(mw) {
+            c.welch_p_holm = w;
+            c.mann_whitney_p_holm = m;
         }
     }
     Ok(Report {

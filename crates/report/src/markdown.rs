@@ -2,11 +2,11 @@
 
 use std::fmt::Write as _;
 
-use crate::analysis::{ArmReport, ModelReport, Report, mean};
+use crate::analysis::{ArmReport, Comparison, ModelReport, Report, mean};
 use crate::files::Model;
 use crate::paper::paper_column;
 use crate::spec::{EnvKind, FamilySpec, ReportSpec};
-use crate::stats::Welch;
+use crate::stats::{MannWhitneyMethod, Welch};
 
 fn f2(x: f64) -> String {
     if x.is_finite() { format!("{x:.2}") } else { "n/a".into() }
@@ -151,7 +151,7 @@ fn summary_tables(s: &mut String, r: &Report) {
                                 && c.a == a.name
                                 && Some(c.b.as_str()) == r.reference.as_deref()
                         })
-                        .map_or("n/a".into(), |c| pval(&c.welch))
+                        .map_or("n/a".into(), |c| pval(&c.difference.map(|d| d.test)))
                 };
                 let _ = writeln!(
                     s,
@@ -180,15 +180,96 @@ fn summary_tables(s: &mut String, r: &Report) {
         }
         let _ = writeln!(s);
     }
-    if r.reference.is_none() && !r.comparisons.is_empty() {
+}
+
+fn p4(p: Option<f64>) -> String {
+    match p {
+        Some(p) if p < 1e-4 => format!("{p:.1e}"),
+        Some(p) => format!("{p:.4}"),
+        None => "n/a".into(),
+    }
+}
+
+fn statistics(s: &mut String, r: &Report) {
+    for f in &r.families {
+        let rows: Vec<&Comparison> = r.comparisons.iter().filter(|c| c.family == f.name).collect();
+        if rows.is_empty() {
+            continue;
+        }
+        match r.reference.as_deref() {
+            Some(reference) => {
+                let _ = writeln!(s, "## Statistics{}: each arm against {reference}\n", family_title(r, f));
+            }
+            None => {
+                let _ = writeln!(
+                    s,
+                    "## Pairwise Welch's t-tests and Mann–Whitney U tests{} (no DDPG arm)\n",
+                    family_title(r, f)
+                );
+            }
+        }
         let _ = writeln!(
             s,
-            "## Pairwise Welch's t-tests (no DDPG arm)\n\n| a | b | model | p (a vs b) |\n|---|---|---|---|"
+            "| a | b | model | seeds | a − b [95% CI] | Hedges' g | Welch p | Mann–Whitney p | Welch p (Holm) | \
+             Mann–Whitney p (Holm) | detectable difference |"
         );
-        for c in &r.comparisons {
-            let _ = writeln!(s, "| {} | {} | {} | {} |", c.a, c.b, c.model.as_str(), pval(&c.welch));
+        let _ = writeln!(s, "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+        let mut undetectable = 0;
+        for c in &rows {
+            let diff = c
+                .difference
+                .map_or("n/a".into(), |d| format!("{:+.2} [{:.2}, {:.2}]", d.difference, d.low, d.high));
+            let mw = c.mann_whitney.map_or("n/a".into(), |m| {
+                format!(
+                    "{} ({})",
+                    p4(Some(m.p)),
+                    match m.method {
+                        MannWhitneyMethod::Exact => "exact",
+                        MannWhitneyMethod::Normal => "normal",
+                    }
+                )
+            });
+            if let (Some(d), Some(dd)) = (c.difference, c.detectable_difference)
+                && d.difference.abs() < dd
+            {
+                undetectable += 1;
+            }
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} / {} | {diff} | {} | {} | {mw} | {} | {} | {} |",
+                c.a,
+                c.b,
+                c.model.as_str(),
+                c.n.0,
+                c.n.1,
+                c.hedges_g.map_or("n/a".into(), |g| format!("{g:.2}")),
+                p4(c.welch_p()),
+                p4(c.welch_p_holm),
+                p4(c.mann_whitney_p_holm),
+                c.detectable_difference.map_or("n/a".into(), f2),
+            );
         }
-        let _ = writeln!(s);
+        let _ = writeln!(
+            s,
+            "\nPer seed: its mean return over every layout of the family and episode (the seed is the \
+             independent unit). a − b: difference of means with its 95% CI from Welch's t (unequal \
+             variances, Welch–Satterthwaite df). Hedges' g: the difference over the pooled SD, times the \
+             exact small-sample factor J(ν) = Γ(ν/2)/(√(ν/2)·Γ((ν−1)/2)). Welch and Mann–Whitney p are \
+             two-sided; Mann–Whitney uses the exact null distribution of U when there are no ties \
+             (\"exact\") and otherwise the normal approximation with tie and continuity correction \
+             (\"normal\"). Holm: Holm–Bonferroni over the {m} comparisons of this table (final and best \
+             model together). Detectable difference: the smallest true difference that a two-sided \
+             Welch test at α = 0.05 detects with power 0.8, with the observed SDs and seeds (noncentral \
+             t with the Welch df, solved by bisection).\n",
+            m = rows.len()
+        );
+        let _ = writeln!(
+            s,
+            "**Power:** {undetectable} of the {} observed differences are smaller than the difference \
+             these seeds could detect with power 0.8; such a difference is not evidence of no effect, \
+             only of too few seeds to see one of that size.\n",
+            rows.len()
+        );
     }
 }
 
@@ -299,6 +380,7 @@ pub fn markdown(r: &Report, spec: &ReportSpec) -> String {
     let (table, _) = intro(&mut s, r, spec);
     layout_tables(&mut s, r, table);
     summary_tables(&mut s, r);
+    statistics(&mut s, r);
     paper_table(&mut s, r);
     training(&mut s, r);
     s
@@ -327,7 +409,7 @@ pub fn console_summary(r: &Report, files: &[std::path::PathBuf]) -> String {
                         && c.a == a.name
                         && r.reference.as_deref() == Some(c.b.as_str())
                 })
-                .and_then(|c| c.welch)
+                .and_then(|c| c.difference.map(|d| d.test))
                 .map_or(String::new(), |w| format!(", p vs {} = {:.3}", c_ref(r), w.p));
             let _ = writeln!(
                 s,

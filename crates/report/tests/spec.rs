@@ -102,6 +102,19 @@ fn report_from_files_matches_hand_computed_cells() {
     // Comparisons: FART vs DDPG, final and best.
     assert_eq!(r.reference.as_deref(), Some("DDPG"));
     assert_eq!(r.comparisons.len(), 2);
+    // Final: FART (50, 55) − DDPG (25, 10) = 52.5 − 17.5 = 35; best: the same (+10 on both).
+    for c in &r.comparisons {
+        assert_eq!((c.a.as_str(), c.b.as_str(), c.n), ("FART", "DDPG", (2, 2)));
+        assert!((c.difference.unwrap().difference - 35.0).abs() < 1e-12);
+    }
+    // Holm over the table's 2 tests: p_(1) ↦ 2·p_(1), p_(2) ↦ max(2·p_(1), p_(2)).
+    let p: Vec<f64> = r.comparisons.iter().map(|c| c.welch_p().unwrap()).collect();
+    let (lo, hi) = (p[0].min(p[1]), p[0].max(p[1]));
+    let adj: Vec<f64> = r.comparisons.iter().map(|c| c.welch_p_holm.unwrap()).collect();
+    for (pi, ai) in p.iter().zip(&adj) {
+        let want = if *pi == lo { (2.0 * lo).min(1.0) } else { (2.0 * lo).max(hi).min(1.0) };
+        assert!((ai - want).abs() < 1e-15, "{p:?} → {adj:?}");
+    }
     // Curves: mean over seeds of (1, 2) at step 10 and (2, 4) at step 20.
     let c: Vec<(u64, f64)> = r.arms[0].reward_curve.iter().map(|p| (p.step, p.mean)).collect();
     assert_eq!(c, [(10, 1.5), (20, 3.0)]);
@@ -112,4 +125,38 @@ fn report_from_files_matches_hand_computed_cells() {
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(json["arms"][1]["generalization"][0]["final_model"]["per_layout"][1], 65.0);
+}
+
+#[test]
+fn several_families_get_one_table_each() {
+    let dir = common::synthetic("families");
+    let mut spec = common::spec();
+    spec.families.push(report::FamilySpec { name: "h-dense".into(), layouts: vec!["h-dense:1".into()] });
+    spec.baseline.as_mut().unwrap().per_layout.insert("h-dense:1".into(), 5.0);
+    spec.write(&dir).unwrap();
+    for (arm, seed, reward) in [("DDPG", 0, 1.0), ("DDPG", 1, 3.0), ("FART", 0, 8.0), ("FART", 1, 9.0)] {
+        let p = dir.join(format!("{arm}/seed-{seed}/generalization.csv"));
+        let mut text = std::fs::read_to_string(&p).unwrap();
+        text.push_str(&format!("final,h-dense:1,0,{reward},7,false\nbest,h-dense:1,0,{reward},7,true\n"));
+        std::fs::write(&p, text).unwrap();
+    }
+    let (r, _) = report::report_dir(&dir).unwrap();
+    let names: Vec<&str> = r.families.iter().map(|f| f.name.as_str()).collect();
+    assert_eq!(names, ["g", "h-dense"]);
+    // The g family is unchanged by the extra rows; h-dense: DDPG (1 + 3)/2 = 2, FART 8.5.
+    assert_eq!(r.arms[0].generalization[0].final_model.per_layout, [7.5, 27.5]);
+    assert_eq!(r.arms[0].generalization[1].final_model.per_layout, [2.0]);
+    assert_eq!(r.arms[1].generalization[1].final_model.per_seed, [8.0, 9.0]);
+    assert_eq!(r.arms[1].generalization[1].best_model.collision_rate, 1.0);
+    // 1 comparison × 2 models per family; Holm within each family's table.
+    assert_eq!(r.comparisons.iter().filter(|c| c.family == "h-dense").count(), 2);
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    for title in [
+        "## Generalization on `g`, final model",
+        "## Generalization on `h-dense`, best model",
+        "## Statistics on `h-dense`: each arm against DDPG",
+    ] {
+        assert!(md.contains(title), "{title}\n{md}");
+    }
+    assert!(md.contains("| 1 | h-dense:1 | 2.00 | 8.50 | 5.00 |"), "{md}");
 }
