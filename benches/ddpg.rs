@@ -21,8 +21,13 @@ fn agent(s: usize, a: usize, hidden: &[usize]) -> (Ddpg, RlRng) {
         let st: Vec<f32> = (0..s).map(|_| rng.random::<f32>()).collect();
         let ac: Vec<f32> = (0..a).map(|_| 2.0 * rng.random::<f32>() - 1.0).collect();
         let nx: Vec<f32> = (0..s).map(|_| rng.random::<f32>()).collect();
-        let t =
-            Transition { state: &st, action: &ac, reward: f64::from(rng.random::<f32>()), next_state: &nx, terminated: false };
+        let t = Transition {
+            state: &st,
+            action: &ac,
+            reward: f64::from(rng.random::<f32>()),
+            next_state: &nx,
+            terminated: false,
+        };
         agent.observe(t).expect("observe");
     }
     for _ in 0..100 {

@@ -1,14 +1,13 @@
 //! The DDPG agent (Lillicrap et al. 2015, Algorithm 1; DESIGN §4).
 
-use rand::{Rng, RngExt};
+use rand::Rng;
 use rl_core::{AgentError, Mode, Real, Transition, UpdateStats};
 
 use crate::adam::Adam;
 use crate::error::DdpgError;
-use crate::kernels;
-use crate::mlp::{Activation, Mlp, MlpWorkspace};
-use crate::noise::{GaussianNoise, Noise, OrnsteinUhlenbeck};
-use crate::params::{DdpgValidParams, NoiseParams};
+use crate::explore::{Explorer, actor_and_critic, check_net};
+use crate::mlp::{Mlp, MlpWorkspace};
+use crate::params::DdpgValidParams;
 use crate::replay::{Batch, ReplayBuffer};
 use crate::train::{actor_loss_grad, bellman_targets, concat_columns, critic_loss_grad};
 
@@ -35,18 +34,14 @@ pub struct Ddpg {
     pub(crate) actor_adam: Adam,
     pub(crate) critic_adam: Adam,
     pub(crate) replay: ReplayBuffer,
-    pub(crate) noise: Noise,
-    pub(crate) explore_steps: u64,
+    pub(crate) explorer: Explorer,
     pub(crate) updates: u64,
-    pub(crate) clipped_actions: u64,
     ws_actor: MlpWorkspace,
     ws_critic: MlpWorkspace,
-    ws_act: MlpWorkspace,
     actor_grad: Vec<f32>,
     critic_grad: Vec<f32>,
     dloss_da: Vec<f32>,
     targets: Vec<f32>,
-    noise_buf: Vec<f32>,
     batch: Batch,
 }
 
@@ -62,49 +57,22 @@ impl Ddpg {
         action_dim: usize,
         rng: &mut dyn Rng,
     ) -> Result<Self, DdpgError> {
-        for (what, v) in [("state_dim", state_dim), ("action_dim", action_dim)] {
-            if v == 0 {
-                return Err(DdpgError::ZeroDim { what });
-            }
-        }
-        let hidden = &params.hidden;
-        let acts = |last| {
-            let mut v = vec![Activation::Relu; hidden.len()];
-            v.push(last);
-            v
-        };
-        let sizes = |inp, out| {
-            let mut v = vec![inp];
-            v.extend_from_slice(hidden);
-            v.push(out);
-            v
-        };
-        let mut actor = Mlp::new(&sizes(state_dim, action_dim), &acts(Activation::Tanh))
-            .ok_or(DdpgError::ZeroDim { what: "hidden layer" })?;
-        let mut critic = Mlp::new(&sizes(state_dim + action_dim, 1), &acts(Activation::Linear))
-            .ok_or(DdpgError::ZeroDim { what: "hidden layer" })?;
+        let (mut actor, mut critic) = actor_and_critic(&params.hidden, state_dim, action_dim)?;
         actor.init_uniform(rng, FINAL_LAYER_BOUND);
         critic.init_uniform(rng, FINAL_LAYER_BOUND);
         let (b1, b2, eps) = (params.adam_beta1, params.adam_beta2, params.adam_eps);
         let actor_adam = Adam::new(actor.n_params(), params.actor_lr, b1, b2, eps);
         let critic_adam = Adam::new(critic.n_params(), params.critic_lr, b1, b2, eps);
-        let noise = match params.noise {
-            NoiseParams::Gaussian { sigma } => Noise::Gaussian(GaussianNoise::new(sigma)),
-            NoiseParams::OrnsteinUhlenbeck { theta, sigma, dt } => {
-                Noise::OrnsteinUhlenbeck(OrnsteinUhlenbeck::new(action_dim, theta, sigma, dt))
-            }
-        };
         let bs = params.batch_size;
         Ok(Self {
             replay: ReplayBuffer::new(params.replay_capacity, state_dim, action_dim)?,
             ws_actor: actor.workspace(bs),
             ws_critic: critic.workspace(bs),
-            ws_act: actor.workspace(1),
+            explorer: Explorer::new(&params.noise, &actor),
             actor_grad: vec![0.0; actor.n_params()],
             critic_grad: vec![0.0; critic.n_params()],
             dloss_da: vec![0.0; action_dim * bs],
             targets: vec![0.0; bs],
-            noise_buf: vec![0.0; action_dim],
             batch: Batch::new(bs, state_dim, action_dim),
             actor_target: actor.clone(),
             critic_target: critic.clone(),
@@ -112,13 +80,10 @@ impl Ddpg {
             critic,
             actor_adam,
             critic_adam,
-            noise,
             params,
             state_dim,
             action_dim,
-            explore_steps: 0,
             updates: 0,
-            clipped_actions: 0,
         })
     }
 
@@ -164,7 +129,7 @@ impl Ddpg {
 
     /// Explore actions chosen so far (the first `warmup_steps` are uniform random).
     pub fn explore_steps(&self) -> u64 {
-        self.explore_steps
+        self.explorer.explore_steps
     }
 
     /// Updates done so far.
@@ -174,7 +139,7 @@ impl Ddpg {
 
     /// Action components that μ(s) + noise pushed outside [−1, 1] and that were clipped (DESIGN §4).
     pub fn clipped_actions(&self) -> u64 {
-        self.clipped_actions
+        self.explorer.clipped_actions
     }
 
     /// [`rl_core::Agent::act`] into a caller's buffer (no allocation).
@@ -188,41 +153,7 @@ impl Ddpg {
         rng: &mut dyn Rng,
         out: &mut [Real],
     ) -> Result<(), DdpgError> {
-        check_vec("state", state, self.state_dim)?;
-        if out.len() != self.action_dim {
-            return Err(DdpgError::Length {
-                what: "action buffer",
-                got: out.len(),
-                expected: self.action_dim,
-            });
-        }
-        if mode == Mode::Explore && self.explore_steps < self.params.warmup_steps {
-            self.explore_steps += 1;
-            for o in out.iter_mut() {
-                *o = 2.0 * rng.random::<f32>() - 1.0;
-            }
-            return Ok(());
-        }
-        self.ws_act.input_mut(1).copy_from_slice(state);
-        self.actor.forward(&mut self.ws_act, 1);
-        out.copy_from_slice(self.ws_act.output(1));
-        if mode == Mode::Explore {
-            self.explore_steps += 1;
-            self.noise.sample(rng, &mut self.noise_buf);
-            for (o, &n) in out.iter_mut().zip(&self.noise_buf) {
-                let v = *o + n;
-                *o = if v > 1.0 {
-                    self.clipped_actions += 1;
-                    1.0
-                } else if v < -1.0 {
-                    self.clipped_actions += 1;
-                    -1.0
-                } else {
-                    v
-                };
-            }
-        }
-        Ok(())
+        self.explorer.act(&self.actor, self.params.warmup_steps, state, mode, rng, out)
     }
 
     /// The greedy actions μ(s) for a batch of states (state_dim × n, column-major) into `out`
@@ -255,7 +186,7 @@ impl Ddpg {
     /// after an optimiser step, named by network, layer and tensor.
     pub fn update_step(&mut self, rng: &mut dyn Rng) -> Result<Option<UpdateStats>, DdpgError> {
         let bs = self.params.batch_size;
-        if self.explore_steps < self.params.warmup_steps || self.replay.len() < bs {
+        if self.explorer.explore_steps < self.params.warmup_steps || self.replay.len() < bs {
             return Ok(None);
         }
         self.replay.sample(rng, &mut self.batch)?;
@@ -343,31 +274,6 @@ impl Ddpg {
     }
 }
 
-pub(crate) fn check_vec(what: &'static str, v: &[Real], expected: usize) -> Result<(), DdpgError> {
-    if v.len() != expected {
-        return Err(DdpgError::Length { what, got: v.len(), expected });
-    }
-    if let Some((index, &value)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-        return Err(DdpgError::NonFinite { what, index, value });
-    }
-    Ok(())
-}
-
-fn check_net(
-    what: &'static str,
-    net: &'static str,
-    mlp: &Mlp,
-    v: &[f32],
-    update: u64,
-) -> Result<(), DdpgError> {
-    if kernels::all_finite(v) {
-        return Ok(());
-    }
-    let i = v.iter().position(|x| !x.is_finite()).unwrap_or(0);
-    let (layer, tensor, index) = mlp.locate(i);
-    Err(DdpgError::NonFiniteParam { what, net, layer, tensor, index, value: v[i], update })
-}
-
 impl rl_core::Agent for Ddpg {
     fn state_dim(&self) -> usize {
         self.state_dim
@@ -378,7 +284,7 @@ impl rl_core::Agent for Ddpg {
     }
 
     fn begin_episode(&mut self) {
-        self.noise.reset();
+        self.explorer.noise.reset();
     }
 
     fn act(&mut self, state: &[Real], mode: Mode, rng: &mut dyn Rng) -> Result<Vec<Real>, AgentError> {

@@ -14,11 +14,10 @@ use serde::{Deserialize, Serialize};
 use crate::agent::Ddpg;
 use crate::error::{DdpgError, format_err};
 use crate::mlp::{Activation, Mlp};
-use crate::noise::Noise;
 
-/// Version of the model files written by [`Ddpg::save_model`].
+/// Version of the model files written by [`Ddpg::save_model`] and [`crate::Td3::save_model`].
 pub const MODEL_FORMAT_VERSION: u32 = 1;
-/// Version of the training state written by [`Persist::save_state`].
+/// Version of the training state written by [`Persist::save_state`] (DDPG and TD3).
 pub const STATE_FORMAT_VERSION: u32 = 1;
 /// Name of the weights file in a model directory.
 pub const WEIGHTS_FILE: &str = "model.safetensors";
@@ -43,7 +42,7 @@ pub struct NetMetadata {
 pub struct ModelMetadata {
     /// [`MODEL_FORMAT_VERSION`].
     pub format_version: u32,
-    /// Always "ddpg".
+    /// "ddpg" or "td3".
     pub algorithm: String,
     /// State (observation) width.
     pub state_dim: usize,
@@ -53,7 +52,7 @@ pub struct ModelMetadata {
     pub hidden: Vec<usize>,
     /// The actor μ: state → action.
     pub actor: NetMetadata,
-    /// The critic Q: concat(state, action) → value.
+    /// The critic Q: concat(state, action) → value (TD3: each of its two critics).
     pub critic: NetMetadata,
     /// The weights file, next to this one.
     pub weights_file: String,
@@ -61,12 +60,8 @@ pub struct ModelMetadata {
     pub layout: String,
 }
 
-const LAYOUT: &str = "{net}.{i}.weight: f32 [out, in] row-major (torch.nn.Linear), {net}.{i}.bias: f32 [out]; \
+pub(crate) const LAYOUT: &str = "{net}.{i}.weight: f32 [out, in] row-major (torch.nn.Linear), {net}.{i}.bias: f32 [out]; \
                       i = 0-based linear layer; net = actor | critic";
-
-fn net_meta(m: &Mlp) -> NetMetadata {
-    NetMetadata { sizes: m.sizes().to_vec(), activations: m.activations().to_vec() }
-}
 
 fn le_bytes(v: impl Iterator<Item = f32>) -> Vec<u8> {
     v.flat_map(f32::to_le_bytes).collect()
@@ -87,7 +82,7 @@ fn net_tensors(name: &str, m: &Mlp) -> Vec<(String, Vec<usize>, Vec<u8>)> {
     out
 }
 
-fn model_err(path: &Path, detail: impl Into<String>) -> DdpgError {
+pub(crate) fn model_err(path: &Path, detail: impl Into<String>) -> DdpgError {
     DdpgError::Model { path: path.to_path_buf(), detail: detail.into() }
 }
 
@@ -123,6 +118,76 @@ fn read_net(st: &SafeTensors<'_>, name: &str, m: &mut Mlp, path: &Path) -> Resul
     Ok(())
 }
 
+/// Writes the networks `nets` (name, network) to `dir/model.safetensors` and `meta` to
+/// `dir/model.json`, each atomically, weights first.
+pub(crate) fn save_model_files(
+    dir: &Path,
+    nets: &[(&str, &Mlp)],
+    meta: &ModelMetadata,
+) -> Result<(), DdpgError> {
+    let tensors: Vec<_> = nets.iter().flat_map(|(name, m)| net_tensors(name, m)).collect();
+    let views: Vec<(String, TensorView<'_>)> = tensors
+        .iter()
+        .map(|(n, s, b)| TensorView::new(Dtype::F32, s.clone(), b).map(|v| (n.clone(), v)))
+        .collect::<Result<_, _>>()
+        .map_err(|e| model_err(dir, e.to_string()))?;
+    let info = HashMap::from([("format".to_string(), "pt".to_string())]);
+    let bytes = safetensors::serialize(views, Some(info)).map_err(|e| model_err(dir, e.to_string()))?;
+    let wpath = dir.join(WEIGHTS_FILE);
+    rl_core::io::write_atomic(&wpath, &bytes).map_err(|source| DdpgError::Io { path: wpath, source })?;
+    let json = serde_json::to_vec_pretty(meta).map_err(|e| model_err(dir, e.to_string()))?;
+    let mpath = dir.join(METADATA_FILE);
+    rl_core::io::write_atomic(&mpath, &json).map_err(|source| DdpgError::Io { path: mpath, source })?;
+    Ok(())
+}
+
+/// Reads a model directory written by [`save_model_files`] for an agent whose own metadata is
+/// `mine` (format version, algorithm and network shapes must match) into `nets`, which are changed
+/// only if every tensor was read.
+pub(crate) fn load_model_files(
+    dir: &Path,
+    mine: &ModelMetadata,
+    nets: &mut [(&str, &mut Mlp)],
+) -> Result<(), DdpgError> {
+    let read = |p: PathBuf| std::fs::read(&p).map_err(|source| DdpgError::Io { path: p, source });
+    let mpath = dir.join(METADATA_FILE);
+    let meta: ModelMetadata =
+        serde_json::from_slice(&read(mpath.clone())?).map_err(|e| model_err(&mpath, e.to_string()))?;
+    if meta.format_version != MODEL_FORMAT_VERSION {
+        return Err(model_err(
+            &mpath,
+            format!("format_version {}, expected {MODEL_FORMAT_VERSION}", meta.format_version),
+        ));
+    }
+    if meta.algorithm != mine.algorithm {
+        return Err(model_err(
+            &mpath,
+            format!("algorithm {:?}, this agent is {:?}", meta.algorithm, mine.algorithm),
+        ));
+    }
+    for (what, theirs, ours) in [("actor", &meta.actor, &mine.actor), ("critic", &meta.critic, &mine.critic)]
+    {
+        if theirs != ours {
+            return Err(model_err(&mpath, format!("{what} is {theirs:?}, this agent has {ours:?}")));
+        }
+    }
+    let wpath = dir.join(&meta.weights_file);
+    let bytes = read(wpath.clone())?;
+    let st = SafeTensors::deserialize(&bytes).map_err(|e| model_err(&wpath, e.to_string()))?;
+    let mut loaded: Vec<Mlp> = nets.iter().map(|(_, m)| (**m).clone()).collect();
+    for ((name, _), m) in nets.iter().zip(&mut loaded) {
+        read_net(&st, name, m, &wpath)?;
+    }
+    for ((_, m), l) in nets.iter_mut().zip(loaded) {
+        **m = l;
+    }
+    Ok(())
+}
+
+pub(crate) fn net_meta(m: &Mlp) -> NetMetadata {
+    NetMetadata { sizes: m.sizes().to_vec(), activations: m.activations().to_vec() }
+}
+
 impl Ddpg {
     /// The metadata [`Ddpg::save_model`] writes.
     pub fn model_metadata(&self) -> ModelMetadata {
@@ -146,59 +211,19 @@ impl Ddpg {
     /// # Errors
     /// I/O failures.
     pub fn save_model(&self, dir: &Path) -> Result<(), DdpgError> {
-        let mut tensors = net_tensors("actor", &self.actor);
-        tensors.extend(net_tensors("critic", &self.critic));
-        let views: Vec<(String, TensorView<'_>)> = tensors
-            .iter()
-            .map(|(n, s, b)| TensorView::new(Dtype::F32, s.clone(), b).map(|v| (n.clone(), v)))
-            .collect::<Result<_, _>>()
-            .map_err(|e| model_err(dir, e.to_string()))?;
-        let info = HashMap::from([("format".to_string(), "pt".to_string())]);
-        let bytes = safetensors::serialize(views, Some(info)).map_err(|e| model_err(dir, e.to_string()))?;
-        let wpath = dir.join(WEIGHTS_FILE);
-        rl_core::io::write_atomic(&wpath, &bytes).map_err(|source| DdpgError::Io { path: wpath, source })?;
-        let json =
-            serde_json::to_vec_pretty(&self.model_metadata()).map_err(|e| model_err(dir, e.to_string()))?;
-        let mpath = dir.join(METADATA_FILE);
-        rl_core::io::write_atomic(&mpath, &json).map_err(|source| DdpgError::Io { path: mpath, source })?;
-        Ok(())
+        save_model_files(dir, &[("actor", &self.actor), ("critic", &self.critic)], &self.model_metadata())
     }
 
     /// Loads a model written by [`Ddpg::save_model`] into the online and target networks (the
     /// targets are set equal to the loaded networks; optimiser state, replay and counters are kept).
     ///
     /// # Errors
-    /// I/O failures, another format version, or shapes that differ from this agent's.
+    /// I/O failures, another format version or algorithm, or shapes that differ from this agent's.
     pub fn load_model(&mut self, dir: &Path) -> Result<(), DdpgError> {
-        let read = |p: PathBuf| std::fs::read(&p).map_err(|source| DdpgError::Io { path: p, source });
-        let mpath = dir.join(METADATA_FILE);
-        let meta: ModelMetadata =
-            serde_json::from_slice(&read(mpath.clone())?).map_err(|e| model_err(&mpath, e.to_string()))?;
-        if meta.format_version != MODEL_FORMAT_VERSION {
-            return Err(model_err(
-                &mpath,
-                format!("format_version {}, expected {MODEL_FORMAT_VERSION}", meta.format_version),
-            ));
-        }
         let mine = self.model_metadata();
-        for (what, theirs, ours) in
-            [("actor", &meta.actor, &mine.actor), ("critic", &meta.critic, &mine.critic)]
-        {
-            if theirs != ours {
-                return Err(model_err(&mpath, format!("{what} is {theirs:?}, this agent has {ours:?}")));
-            }
-        }
-        let wpath = dir.join(&meta.weights_file);
-        let bytes = read(wpath.clone())?;
-        let st = SafeTensors::deserialize(&bytes).map_err(|e| model_err(&wpath, e.to_string()))?;
-        let mut actor = self.actor.clone();
-        let mut critic = self.critic.clone();
-        read_net(&st, "actor", &mut actor, &wpath)?;
-        read_net(&st, "critic", &mut critic, &wpath)?;
-        self.actor_target = actor.clone();
-        self.critic_target = critic.clone();
-        self.actor = actor;
-        self.critic = critic;
+        load_model_files(dir, &mine, &mut [("actor", &mut self.actor), ("critic", &mut self.critic)])?;
+        self.actor_target = self.actor.clone();
+        self.critic_target = self.critic.clone();
         Ok(())
     }
 }
@@ -228,15 +253,12 @@ impl Persist for Ddpg {
             action_dim: self.action_dim,
             hidden: self.params.hidden.clone(),
             batch_size: self.params.batch_size,
-            explore_steps: self.explore_steps,
+            explore_steps: self.explorer.explore_steps,
             updates: self.updates,
-            clipped_actions: self.clipped_actions,
+            clipped_actions: self.explorer.clipped_actions,
             actor_adam_steps: self.actor_adam.steps(),
             critic_adam_steps: self.critic_adam.steps(),
-            ou_state: match &self.noise {
-                Noise::OrnsteinUhlenbeck(n) => Some(n.state().to_vec()),
-                Noise::Gaussian(_) => None,
-            },
+            ou_state: self.explorer.ou_state(),
         };
         write_value(w, &meta)?;
         for net in [&self.actor, &self.actor_target, &self.critic, &self.critic_target] {
@@ -276,12 +298,8 @@ impl Persist for Ddpg {
                 ),
             ));
         }
-        match (&mut self.noise, &meta.ou_state) {
-            (Noise::OrnsteinUhlenbeck(n), Some(s)) if s.len() == n.state().len() => {
-                n.state_mut().copy_from_slice(s)
-            }
-            (Noise::Gaussian(_), None) => {}
-            _ => return Err(format_err("ddpg", "noise kind or size differs from this agent's")),
+        if !self.explorer.set_ou_state(meta.ou_state.as_deref()) {
+            return Err(format_err("ddpg", "noise kind or size differs from this agent's"));
         }
         read_f32s_into(r, self.actor.params_mut(), "actor")?;
         read_f32s_into(r, self.actor_target.params_mut(), "actor_target")?;
@@ -300,9 +318,9 @@ impl Persist for Ddpg {
         if read_u64(r)? != u64::from_le_bytes(*b"DDPG-END") {
             return Err(format_err("ddpg", "missing end marker"));
         }
-        self.explore_steps = meta.explore_steps;
+        self.explorer.explore_steps = meta.explore_steps;
         self.updates = meta.updates;
-        self.clipped_actions = meta.clipped_actions;
+        self.explorer.clipped_actions = meta.clipped_actions;
         Ok(())
     }
 }

@@ -75,9 +75,20 @@ pub enum ParamsError {
         /// The value.
         value: f64,
     },
+    /// TD3's `policy_delay` = 0.
+    #[error("policy_delay = 0: must be at least 1 (1 trains the actor at every update)")]
+    ZeroPolicyDelay,
+    /// TD3's target policy smoothing noise or its clip out of range.
+    #[error("{field} = {value}: must be finite and ≥ 0")]
+    TargetNoise {
+        /// `target_noise` or `target_noise_clip`.
+        field: &'static str,
+        /// The value.
+        value: f64,
+    },
 }
 
-/// Failure of a [`crate::Ddpg`] or one of its parts.
+/// Failure of a [`crate::Ddpg`], a [`crate::Td3`] or one of their parts.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum DdpgError {
@@ -110,10 +121,11 @@ pub enum DdpgError {
         /// The value.
         value: Real,
     },
-    /// A loss became NaN or infinite; nothing was updated.
-    #[error("{which} is not finite ({value}) at update {update}; no parameter was changed")]
+    /// A loss became NaN or infinite; the network it trains was not changed (a critic loss is
+    /// checked before any parameter changes; the policy loss after the critic step of its update).
+    #[error("{which} is not finite ({value}) at update {update}; the network it trains was not changed")]
     NonFiniteLoss {
-        /// `q_loss` or `policy_loss`.
+        /// `q_loss`, `q2_loss` (TD3's second critic) or `policy_loss`.
         which: &'static str,
         /// The value.
         value: f64,
@@ -125,7 +137,7 @@ pub enum DdpgError {
     NonFiniteParam {
         /// `gradient` (found before the optimiser step: nothing changed) or `weight` (after it).
         what: &'static str,
-        /// `actor` or `critic`.
+        /// `actor` or `critic` (TD3: `actor`, `critic1` or `critic2`).
         net: &'static str,
         /// 0-based layer.
         layer: usize,

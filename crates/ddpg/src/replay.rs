@@ -4,9 +4,10 @@ use std::io::{Read, Write};
 
 use rand::{Rng, RngExt};
 use rl_core::persist::{read_f32s_into, read_u64, write_f32s, write_u64};
-use rl_core::{PersistError, Real, Transition};
+use rl_core::{PersistError, Transition};
 
 use crate::error::{DdpgError, format_err};
+use crate::explore::check_vec;
 
 /// A ring buffer of transitions (s, a, r, s', terminated). Storage for the full capacity is
 /// allocated in one go at the first push (zeroed pages, so the OS commits them as they fill).
@@ -62,16 +63,6 @@ impl Batch {
     }
 }
 
-fn check(what: &'static str, v: &[Real], expected: usize) -> Result<(), DdpgError> {
-    if v.len() != expected {
-        return Err(DdpgError::Length { what, got: v.len(), expected });
-    }
-    if let Some((index, &value)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-        return Err(DdpgError::NonFinite { what, index, value });
-    }
-    Ok(())
-}
-
 impl ReplayBuffer {
     /// An empty buffer.
     ///
@@ -113,12 +104,12 @@ impl ReplayBuffer {
     /// # Errors
     /// Wrong lengths or non-finite values (named by field and index); nothing is stored then.
     pub fn push(&mut self, t: &Transition<'_>) -> Result<(), DdpgError> {
-        check("state", t.state, self.state_dim)?;
-        check("action", t.action, self.action_dim)?;
+        check_vec("state", t.state, self.state_dim)?;
+        check_vec("action", t.action, self.action_dim)?;
         // Rewards are f64 up to here; the ring stores them as f32 like every other field.
         let reward = t.reward as f32;
-        check("reward", &[reward], 1)?;
-        check("next_state", t.next_state, self.state_dim)?;
+        check_vec("reward", &[reward], 1)?;
+        check_vec("next_state", t.next_state, self.state_dim)?;
         self.allocate();
         let (i, s, a) = (self.next, self.state_dim, self.action_dim);
         self.states[i * s..(i + 1) * s].copy_from_slice(t.state);

@@ -1,5 +1,5 @@
-//! The pieces of one DDPG update as plain functions, so tests can check each against an
-//! independent reference (DESIGN §4; Lillicrap et al. 2015, Algorithm 1).
+//! The pieces of one DDPG or TD3 update as plain functions, so tests can check each against an
+//! independent reference (docs/DESIGN.md §4; Lillicrap et al. 2015, Algorithm 1; Fujimoto et al. 2018).
 
 use crate::mlp::{Mlp, MlpWorkspace};
 
@@ -81,4 +81,31 @@ pub fn actor_loss_grad(
     ws_actor.output_grad_mut(batch).copy_from_slice(&dq_da[..a * batch]);
     actor.backward(ws_actor, batch, Some(grad), None);
     -sum / batch as f64
+}
+
+/// TD3's target policy smoothing (Fujimoto et al. 2018): the target actions
+/// a'_k = clip(μ'(s')_k + clip(ε_k, −c, c), −1, 1) from the target actor's outputs `mu_next` and the
+/// raw N(0, σ̃²) draws `noise` (same layout, action_dim × batch), with c = `clip`.
+pub fn smoothed_target_actions(mu_next: &[f32], noise: &[f32], clip: f32, out: &mut [f32]) {
+    for ((o, &mu), &e) in out.iter_mut().zip(mu_next).zip(noise) {
+        *o = (mu + e.clamp(-clip, clip)).clamp(-1.0, 1.0);
+    }
+}
+
+/// TD3's clipped double-Q targets y_b = r_b + γ (1 − terminated_b) min(q1_b, q2_b), from both
+/// target critics at (s', a'). A NaN in either critic's value gives a NaN target (so the loss check
+/// catches it instead of `min` hiding it).
+pub fn twin_bellman_targets(
+    rewards: &[f32],
+    terminated: &[f32],
+    q1_next: &[f32],
+    q2_next: &[f32],
+    gamma: f32,
+    out: &mut [f32],
+) {
+    let pairs = q1_next.iter().zip(q2_next);
+    for (((y, &r), &d), (&q1, &q2)) in out.iter_mut().zip(rewards).zip(terminated).zip(pairs) {
+        let q = if q1.is_nan() || q2.is_nan() { f32::NAN } else { q1.min(q2) };
+        *y = r + gamma * (1.0 - d) * q;
+    }
 }

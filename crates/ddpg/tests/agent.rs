@@ -37,7 +37,13 @@ fn run(agent: &mut Ddpg, state: &mut Vec<f32>, rngs: &mut (RlRng, RlRng), n: usi
         let a = agent.act(state, Mode::Explore, &mut rngs.0).unwrap();
         let (next, r, term) = toy_step(state, &a);
         agent
-            .observe(Transition { state, action: &a, reward: f64::from(r), next_state: &next, terminated: term })
+            .observe(Transition {
+                state,
+                action: &a,
+                reward: f64::from(r),
+                next_state: &next,
+                terminated: term,
+            })
             .unwrap();
         log.extend(a.iter().map(|x| u64::from(x.to_bits())));
         if let Some(UpdateStats { q_loss, policy_loss, .. }) = agent.update(&mut rngs.1).unwrap() {
@@ -89,7 +95,8 @@ fn single_transition_q_loss(terminated: bool) {
     let p = DdpgParams::default().hidden(vec![8, 6]).batch_size(1).replay_capacity(1).warmup_steps(0);
     let mut ag = agent(p, 2, 1, 5);
     let (s, a, r, s2) = ([0.3f32, -0.2], [0.5f32], 1.5f32, [0.1f32, 0.4]);
-    ag.observe(Transition { state: &s, action: &a, reward: f64::from(r), next_state: &s2, terminated }).unwrap();
+    ag.observe(Transition { state: &s, action: &a, reward: f64::from(r), next_state: &s2, terminated })
+        .unwrap();
     let f =
         |m: &Mlp, x: &[f32]| forward64(m, &params64(m), &x.iter().map(|&v| f64::from(v)).collect::<Vec<_>>());
     let a2 = f(ag.actor_target(), &s2)[0] as f32;
@@ -118,8 +125,14 @@ fn warm_up_is_uniform_random_then_noisy_policy() {
         let want: Vec<f32> = (0..2).map(|_| 2.0 * check.random::<f32>() - 1.0).collect();
         assert_eq!(a, want, "warm-up step {k}");
         let (next, r, term) = toy_step(&s, &a);
-        ag.observe(Transition { state: &s, action: &a, reward: f64::from(r), next_state: &next, terminated: term })
-            .unwrap();
+        ag.observe(Transition {
+            state: &s,
+            action: &a,
+            reward: f64::from(r),
+            next_state: &next,
+            terminated: term,
+        })
+        .unwrap();
         if k < 9 {
             assert!(ag.update(&mut stream(3, "replay")).unwrap().is_none());
         }

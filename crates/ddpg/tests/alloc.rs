@@ -1,10 +1,12 @@
-//! `update` allocates nothing after its first call (counted by a global allocator).
+//! `update` (DDPG and TD3) and `act_into` allocate nothing after the first update (counted by a
+//! global allocator).
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
-use ddpg::{Ddpg, DdpgParams};
+use ddpg::{Ddpg, DdpgParams, Td3, Td3Params};
 use rand::RngExt;
+use rl_core::rng::RlRng;
 use rl_core::rng::stream;
 use rl_core::{Agent, Transition};
 
@@ -44,28 +46,36 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+/// Fills the replay with 100 random transitions.
+fn fill(agent: &mut dyn Agent, rng: &mut RlRng) {
+    let (s, a) = (agent.state_dim(), agent.action_dim());
+    for _ in 0..100 {
+        let st: Vec<f32> = (0..s).map(|_| rng.random()).collect();
+        let ac: Vec<f32> = (0..a).map(|_| rng.random()).collect();
+        let t = Transition {
+            state: &st,
+            action: &ac,
+            reward: f64::from(rng.random::<f32>()),
+            next_state: &st,
+            terminated: false,
+        };
+        agent.observe(t).unwrap();
+    }
+}
+
+const SHAPES: [(usize, usize, [usize; 2]); 2] = [(10, 1, [64, 64]), (29, 3, [300, 600])];
+
 #[test]
 fn update_does_not_allocate_after_the_first_call() {
     // The counter sees this thread's allocations.
     let before = allocations();
     let probe = std::hint::black_box(vec![1u8; 10]);
     assert!(allocations() > before && probe.len() == 10);
-    for (s, a, hidden) in [(10, 1, vec![64, 64]), (29, 3, vec![300, 600])] {
-        let p = DdpgParams::default().hidden(hidden).replay_capacity(1000).warmup_steps(0).check().unwrap();
+    for (s, a, hidden) in SHAPES {
+        let p = DdpgParams::default().hidden(hidden.to_vec()).replay_capacity(1000).warmup_steps(0);
         let mut rng = stream(1, "x");
-        let mut agent = Ddpg::new(p, s, a, &mut rng).unwrap();
-        for _ in 0..100 {
-            let st: Vec<f32> = (0..s).map(|_| rng.random()).collect();
-            let ac: Vec<f32> = (0..a).map(|_| rng.random()).collect();
-            let t = Transition {
-                state: &st,
-                action: &ac,
-                reward: f64::from(rng.random::<f32>()),
-                next_state: &st,
-                terminated: false,
-            };
-            agent.observe(t).unwrap();
-        }
+        let mut agent = Ddpg::new(p.check().unwrap(), s, a, &mut rng).unwrap();
+        fill(&mut agent, &mut rng);
         agent.update(&mut rng).unwrap().unwrap();
         let mut out = vec![0.0; a];
         let st = vec![0.5; s];
@@ -75,5 +85,27 @@ fn update_does_not_allocate_after_the_first_call() {
             agent.act_into(&st, rl_core::Mode::Explore, &mut rng, &mut out).unwrap();
         }
         assert_eq!(allocations() - before, 0, "allocations in update/act_into ({s}, {a})");
+    }
+}
+
+#[test]
+fn td3_update_does_not_allocate_after_the_first_call() {
+    for (s, a, hidden) in SHAPES {
+        let p = Td3Params::default().hidden(hidden.to_vec()).replay_capacity(1000).warmup_steps(0);
+        let mut rng = stream(2, "x");
+        let mut agent = Td3::new(p.check().unwrap(), s, a, &mut rng).unwrap();
+        fill(&mut agent, &mut rng);
+        // The first call is a critic-only update; the second the first with the actor.
+        agent.update(&mut rng).unwrap().unwrap();
+        let mut out = vec![0.0; a];
+        let st = vec![0.5; s];
+        let before = allocations();
+        let mut with_actor = 0;
+        for _ in 0..20 {
+            with_actor += usize::from(agent.update(&mut rng).unwrap().unwrap().policy_loss.is_some());
+            agent.act_into(&st, rl_core::Mode::Explore, &mut rng, &mut out).unwrap();
+        }
+        assert_eq!(with_actor, 10);
+        assert_eq!(allocations() - before, 0, "allocations in TD3 update/act_into ({s}, {a})");
     }
 }

@@ -42,3 +42,19 @@ fn ddpg_learns_to_swing_up_the_pendulum() {
     let r = train(params, 8_000, 0, 10);
     assert!(r.avg_episode_reward > -400.0, "avg_episode_reward {}", r.avg_episode_reward);
 }
+
+#[test]
+fn td3_learns_to_swing_up_the_pendulum() {
+    // The example's TD3 settings ([400, 300], batch 256, 10,000 warm-up steps) take minutes; this is
+    // the DDPG test's smaller setting with TD3's mechanisms (twin critics, smoothing, delay 2).
+    let d = example_params();
+    let params = example_td3_params()
+        .hidden(d.hidden)
+        .batch_size(d.batch_size)
+        .warmup_steps(d.warmup_steps)
+        .check()
+        .unwrap();
+    let r = train_td3(params, 8_000, 0, 10);
+    assert_eq!((r.updates, r.actor_updates), (7_001, 3_500));
+    assert!(r.avg_episode_reward > -400.0, "avg_episode_reward {}", r.avg_episode_reward);
+}

@@ -1,11 +1,11 @@
-//! Classic Pendulum-v1 (gym) as an `rl_core::Env`, and a DDPG training loop on it. Shared by the
-//! root example `pendulum` (through `#[path]`) and the crate's learning test.
+//! Classic Pendulum-v1 (gym) as an `rl_core::Env`, and a DDPG / TD3 training loop on it. Shared by
+//! the root example `pendulum` (through `#[path]`) and the crate's learning test.
 #![allow(dead_code, unreachable_pub)]
 
 use std::f64::consts::PI;
 use std::io::{Read, Write};
 
-use ddpg::{Ddpg, DdpgValidParams};
+use ddpg::{Ddpg, DdpgValidParams, Td3, Td3ValidParams};
 use rand::RngExt;
 use rl_core::persist::{read_value, write_value};
 use rl_core::rng::{RlRng, stream, stream_seed};
@@ -113,7 +113,7 @@ impl Env for Pendulum {
 }
 
 /// Mean external return of `episodes` greedy episodes, episode k started with seed `eval_seed + k`.
-pub fn evaluate(agent: &mut Ddpg, episodes: u64, eval_seed: u64) -> f64 {
+pub fn evaluate(agent: &mut dyn Agent, episodes: u64, eval_seed: u64) -> f64 {
     let mut env = Pendulum::new(eval_seed);
     let mut rng = stream(eval_seed, "eval");
     let mut total = 0.0;
@@ -133,27 +133,49 @@ pub fn evaluate(agent: &mut Ddpg, episodes: u64, eval_seed: u64) -> f64 {
 }
 
 /// Result of [`train`].
-pub struct TrainReport {
+pub struct TrainReport<A> {
     /// The trained agent.
-    pub agent: Ddpg,
+    pub agent: A,
     /// Mean greedy return over the evaluation episodes.
     pub avg_episode_reward: f64,
     /// Training episodes finished.
     pub episodes: u64,
+    /// Updates done (each trains the critic or critics).
+    pub updates: u64,
+    /// Updates that trained the actor (all of them for DDPG; every `policy_delay`-th for TD3).
+    pub actor_updates: u64,
     /// Mean return of the last 10 training episodes.
     pub last_train_returns: f64,
 }
 
 /// Trains DDPG for `steps` env steps from `seed` (streams "ddpg.init", "ddpg.noise", "ddpg.replay",
 /// "env"), then evaluates `eval_episodes` greedy episodes (seeds 1_000_000 + k).
-pub fn train(params: DdpgValidParams, steps: u64, seed: u64, eval_episodes: u64) -> TrainReport {
-    let mut agent = Ddpg::new(params, 3, 1, &mut stream(seed, "ddpg.init")).expect("agent");
-    let mut noise_rng = stream(seed, "ddpg.noise");
-    let mut replay_rng = stream(seed, "ddpg.replay");
+pub fn train(params: DdpgValidParams, steps: u64, seed: u64, eval_episodes: u64) -> TrainReport<Ddpg> {
+    let agent = Ddpg::new(params, 3, 1, &mut stream(seed, "ddpg.init")).expect("agent");
+    train_agent(agent, "ddpg", steps, seed, eval_episodes)
+}
+
+/// [`train`] for TD3 (streams "td3.init", "td3.noise", "td3.replay", "env").
+pub fn train_td3(params: Td3ValidParams, steps: u64, seed: u64, eval_episodes: u64) -> TrainReport<Td3> {
+    let agent = Td3::new(params, 3, 1, &mut stream(seed, "td3.init")).expect("agent");
+    train_agent(agent, "td3", steps, seed, eval_episodes)
+}
+
+/// The training loop: one act, one env step, one observe and one update per step; the agent's
+/// streams are "{prefix}.noise" and "{prefix}.replay".
+pub fn train_agent<A: Agent>(
+    mut agent: A,
+    prefix: &str,
+    steps: u64,
+    seed: u64,
+    eval_episodes: u64,
+) -> TrainReport<A> {
+    let mut noise_rng = stream(seed, &format!("{prefix}.noise"));
+    let mut replay_rng = stream(seed, &format!("{prefix}.replay"));
     let mut env = Pendulum::new(stream_seed(seed, "env"));
     let mut obs = env.reset(None).expect("reset");
     agent.begin_episode();
-    let (mut episodes, mut ret) = (0u64, 0.0);
+    let (mut episodes, mut ret, mut updates, mut actor_updates) = (0u64, 0.0, 0u64, 0u64);
     let mut returns = Vec::new();
     for _ in 0..steps {
         let a = agent.act(&obs, Mode::Explore, &mut noise_rng).expect("act");
@@ -168,7 +190,10 @@ pub fn train(params: DdpgValidParams, steps: u64, seed: u64, eval_episodes: u64)
                 terminated: step.terminated,
             })
             .expect("observe");
-        agent.update(&mut replay_rng).expect("update");
+        if let Some(stats) = agent.update(&mut replay_rng).expect("update") {
+            updates += 1;
+            actor_updates += u64::from(stats.policy_loss.is_some());
+        }
         if step.terminated || step.truncated {
             episodes += 1;
             returns.push(ret);
@@ -182,10 +207,10 @@ pub fn train(params: DdpgValidParams, steps: u64, seed: u64, eval_episodes: u64)
     let tail = &returns[returns.len().saturating_sub(10)..];
     let last_train_returns = tail.iter().sum::<f64>() / tail.len().max(1) as f64;
     let avg_episode_reward = evaluate(&mut agent, eval_episodes, 1_000_000);
-    TrainReport { agent, avg_episode_reward, episodes, last_train_returns }
+    TrainReport { agent, avg_episode_reward, episodes, updates, actor_updates, last_train_returns }
 }
 
-/// The settings the example uses by default (README: figures for seeds 0, 1, 2).
+/// The DDPG settings the example uses by default (README: figures for seeds 0–4).
 pub fn example_params() -> ddpg::DdpgParams {
     ddpg::DdpgParams::default()
         .hidden(vec![64, 64])
@@ -196,4 +221,25 @@ pub fn example_params() -> ddpg::DdpgParams {
         .warmup_steps(1_000)
         .batch_size(64)
         .replay_capacity(200_000)
+}
+
+/// The TD3 settings of the example: Stable-Baselines3 rl-zoo's TD3 Pendulum-v1 entry (net_arch
+/// [400, 300], learning rate 1e-3, γ 0.98, buffer 200,000, learning_starts 10,000, normal noise σ 0.1)
+/// with SB3's TD3 defaults for the rest (batch 256, τ 0.005, policy_delay 2, target noise 0.2 clipped
+/// at 0.5). One update per env step (the zoo trains once per 200-step episode with as many gradient
+/// steps as the episode had env steps: the same count).
+pub fn example_td3_params() -> ddpg::Td3Params {
+    ddpg::Td3Params::default()
+        .hidden(vec![400, 300])
+        .actor_lr(1e-3)
+        .critic_lr(1e-3)
+        .gamma(0.98)
+        .tau(0.005)
+        .warmup_steps(10_000)
+        .batch_size(256)
+        .replay_capacity(200_000)
+        .noise(ddpg::NoiseParams::Gaussian { sigma: 0.1 })
+        .policy_delay(2)
+        .target_noise(0.2)
+        .target_noise_clip(0.5)
 }
