@@ -111,6 +111,7 @@ fn check_pair<F: Float>(x: &[F], w: &[F]) -> Result<(), FuzzyArtError> {
 }
 
 /// Checks every component of an input is finite and in [0, 1] (NaN fails).
+#[inline]
 pub(crate) fn check_input_values<F: Float>(x: &[F]) -> Result<(), FuzzyArtError> {
     for (index, &v) in x.iter().enumerate() {
         if !in_unit(v) {
