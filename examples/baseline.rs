@@ -36,7 +36,14 @@ struct Args {
     verbose: bool,
 }
 
-fn main() -> anyhow::Result<()> {
+#[path = "support/cli.rs"]
+mod cli;
+
+fn main() -> std::process::ExitCode {
+    cli::run(real_main)
+}
+
+fn real_main() -> anyhow::Result<()> {
     let args = Args::parse();
     let mut policy: Baseline = args.policy.parse().map_err(anyhow::Error::msg)?;
     if let Baseline::Circle { after } = &mut policy {

@@ -45,11 +45,13 @@ struct Args {
 fn read_rows(text: &str) -> anyhow::Result<(Vec<f64>, usize)> {
     let mut values = Vec::new();
     let mut dim = None;
-    for (k, line) in text.lines().enumerate() {
+    // Blank lines at the end of the file are fine (editors add them); one in the middle is an error.
+    let lines: Vec<&str> = text.lines().map(|l| l.trim_end_matches('\r')).collect();
+    let last = lines.iter().rposition(|l| !l.trim().is_empty()).map_or(0, |i| i + 1);
+    for (k, &line) in lines[..last].iter().enumerate() {
         let number = k + 1;
-        let line = line.trim_end_matches('\r');
         if line.trim().is_empty() {
-            bail!("line {number}: empty line");
+            bail!("line {number}: empty line (blank lines are allowed only at the end of the file)");
         }
         let mut count = 0;
         for (c, field) in line.split(',').enumerate() {
@@ -73,7 +75,14 @@ fn read_rows(text: &str) -> anyhow::Result<(Vec<f64>, usize)> {
     Ok((values, dim))
 }
 
-fn main() -> anyhow::Result<()> {
+#[path = "support/cli.rs"]
+mod cli;
+
+fn main() -> std::process::ExitCode {
+    cli::run(real_main)
+}
+
+fn real_main() -> anyhow::Result<()> {
     let args = Args::parse();
     if args.epochs == 0 {
         bail!("--epochs must be at least 1");

@@ -10,12 +10,27 @@ use std::path::PathBuf;
 use anyhow::Context;
 use sim2d::{Baseline, Scene, Sim2dConfig, layout_family, render_png, render_svg, run_episode};
 
-fn main() -> anyhow::Result<()> {
+#[path = "support/cli.rs"]
+mod cli;
+
+fn main() -> std::process::ExitCode {
+    cli::run(real_main)
+}
+
+fn real_main() -> anyhow::Result<()> {
     let mut args = std::env::args().skip(1);
     let mut out = PathBuf::from("docs/sim2d");
     while let Some(a) = args.next() {
         match a.as_str() {
             "--out" => out = PathBuf::from(args.next().context("--out needs a directory")?),
+            "--help" | "-h" => {
+                println!(
+                    "render_layouts [--out DIR]\n\nWrites Fig. 2 (the training layout) and Fig. 3 (the generalization \
+                     family) as SVG and PNG into DIR (default docs/sim2d), with the car's start pose, its sensor \
+                     rays and the trajectory of the scripted `reactive` baseline."
+                );
+                return Ok(());
+            }
             other => anyhow::bail!("unknown argument {other:?} (usage: render_layouts [--out DIR])"),
         }
     }

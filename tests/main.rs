@@ -1,6 +1,7 @@
 //! End-to-end tests of the artpilot workspace (one binary).
 
 mod configs;
+mod examples;
 mod experiment;
 mod torcs;
 
