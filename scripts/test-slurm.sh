@@ -1,0 +1,231 @@
+#!/usr/bin/env bash
+# test-slurm.sh: smoke test of the local Slurm cluster (scripts/slurm-local.sh),
+# bounded in time (every wait has a limit; the whole run stays under 3 min).
+#
+#   1. start the cluster (installs Slurm + munge when missing)
+#   2. an array job (4 tasks) and a job depending on it (afterany): wait,
+#      check every output file byte for byte
+#   3. afterok on a failing job: the dependent is cancelled, not left pending
+#   4. a 2-task array of long tasks: scancel one running task, check it is
+#      CANCELLED and its process gone, requeue it and check it runs again
+#      with SLURM_RESTART_COUNT=1
+#   5. stop the cluster (only if this script started it), check it is down
+#
+# Exits 0 and prints "N passed, 0 failed" when all is well; on the first
+# failure prints the reason with the job's and daemons' state, cleans up and
+# exits 1. Safe to run twice: each run works in a fresh directory and a
+# cluster found running is reused and left running.
+#
+# Environment: ARTPILOT_SLURM_DIR etc. as for slurm-local.sh.
+set -euo pipefail
+
+HERE=$(cd "$(dirname "$0")" && pwd)
+CLUSTER="$HERE/slurm-local.sh"
+DIR=${ARTPILOT_SLURM_DIR:-/tmp/artpilot-slurm}
+T_START=$(date +%s%N)
+PASSED=0
+STARTED_BY_US=0
+WORK=""
+JOBS=()
+
+say() { printf '[test-slurm %s] %s\n' "$(date +%H:%M:%S)" "$*"; }
+elapsed_ms() { echo $((($(date +%s%N) - $1) / 1000000)); }
+secs() { printf '%d.%03d s' $(($1 / 1000)) $(($1 % 1000)); }
+
+cleanup() {
+    local rc=$?
+    if [ ${#JOBS[@]} -gt 0 ] && [ "$STARTED_BY_US" -eq 0 ] && command -v scancel >/dev/null 2>&1; then
+        scancel "${JOBS[@]}" 2>/dev/null || true
+    fi
+    if [ "$STARTED_BY_US" -eq 1 ]; then
+        "$CLUSTER" stop >/dev/null 2>&1 || true
+    fi
+    if [ -n "$WORK" ] && [ $rc -eq 0 ]; then rm -rf "$WORK"; fi
+    exit $rc
+}
+trap cleanup EXIT
+
+fail() {
+    printf '[test-slurm] FAILED: %s\n' "$*" >&2
+    {
+        echo "--- squeue ---"
+        squeue -t all 2>&1 || true
+        echo "--- sinfo ---"
+        sinfo 2>&1 || true
+        local f
+        for f in "$DIR/log/slurmctld.log" "$DIR/log/slurmd.log"; do
+            if [ -s "$f" ]; then
+                echo "--- last lines of $f ---"
+                tail -n 10 "$f"
+            fi
+        done
+        [ -z "$WORK" ] || echo "(job files kept in $WORK)"
+    } >&2
+    printf '%d passed, 1 failed\n' "$PASSED"
+    exit 1
+}
+
+pass() {
+    PASSED=$((PASSED + 1))
+    say "ok: $*"
+}
+
+job_state() {
+    scontrol show job -o "$1" 2>/dev/null | grep -o 'JobState=[A-Z_]*' | head -n 1 | cut -d= -f2 || true
+}
+
+# wait_state JOB STATE SECONDS: poll until JOB is in STATE, else fail.
+wait_state() {
+    local job=$1 want=$2 limit=$3 deadline s=""
+    deadline=$(($(date +%s) + limit))
+    while [ "$(date +%s)" -lt "$deadline" ]; do
+        s=$(job_state "$job")
+        [ "$s" = "$want" ] && return 0
+        case $s in
+            FAILED | CANCELLED | TIMEOUT | NODE_FAIL | OUT_OF_MEMORY | BOOT_FAIL | DEADLINE | PREEMPTED)
+                [ "$want" = "$s" ] || fail "job $job ended $s while waiting for $want: $(scontrol show job -o "$job" 2>&1 | grep -oE 'Reason=\S+|ExitCode=\S+' | tr '\n' ' ')"
+                ;;
+        esac
+        sleep 0.1
+    done
+    fail "job $job not $want within $limit s (state: ${s:-unknown})"
+}
+
+# wait_file PATH SECONDS: poll until PATH is non-empty, else fail.
+wait_file() {
+    local deadline
+    deadline=$(($(date +%s) + $2))
+    while [ "$(date +%s)" -lt "$deadline" ]; do
+        [ -s "$1" ] && return 0
+        sleep 0.1
+    done
+    fail "$1 not written within $2 s"
+}
+
+# submit VAR ARGS...: sbatch --parsable ARGS, the job id into VAR, and
+# remembered for cleanup.
+submit() {
+    local var=$1 out
+    shift
+    out=$(sbatch --parsable "$@" 2>&1) || fail "sbatch $* failed: $out"
+    out=${out%%;*}
+    case $out in
+        '' | *[!0-9]*) fail "sbatch $* printed no job id: $out" ;;
+    esac
+    JOBS+=("$out")
+    printf -v "$var" '%s' "$out"
+}
+
+expect_file() {
+    local path=$1 want=$2 got
+    [ -e "$path" ] || fail "$path missing"
+    got=$(cat "$path")
+    [ "$got" = "$want" ] || fail "$path holds '$got', expected '$want'"
+}
+
+# --- 1. cluster up ------------------------------------------------------------
+if "$CLUSTER" status >/dev/null 2>&1; then
+    say "cluster already running; reusing it and leaving it running"
+else
+    STARTED_BY_US=1
+    t=$(date +%s%N)
+    "$CLUSTER" start || fail "slurm-local.sh start failed"
+    say "cluster started in $(secs "$(elapsed_ms "$t")")"
+fi
+for c in sbatch squeue sinfo scancel scontrol; do
+    command -v "$c" >/dev/null || fail "$c not on PATH after start"
+done
+# the client commands must work with no extra environment
+env -i PATH=/usr/sbin:/usr/bin:/sbin:/bin sinfo -h -o '%T' | grep -qE '^(idle|mixed|allocated)$' ||
+    fail "sinfo from a clean environment does not show the node up"
+pass "cluster up, clients work from a clean environment"
+
+WORK=$(mktemp -d /tmp/artpilot-slurm-test.XXXXXX)
+chmod 0755 "$WORK"
+TOKEN=$(basename "$WORK")
+
+# --- 2. array + dependent -----------------------------------------------------
+t=$(date +%s%N)
+submit A --chdir="$WORK" --output="$WORK/array-%A_%a.log" --array=0-3 \
+    --wrap "echo \"$TOKEN \$SLURM_ARRAY_TASK_ID\" > $WORK/out.\$SLURM_ARRAY_TASK_ID"
+submit D --chdir="$WORK" --output="$WORK/dep.log" --dependency="afterany:$A" \
+    --wrap "cat $WORK/out.0 $WORK/out.1 $WORK/out.2 $WORK/out.3 > $WORK/summary"
+wait_state "$D" COMPLETED 60
+for i in 0 1 2 3; do
+    wait_state "${A}_$i" COMPLETED 5
+    expect_file "$WORK/out.$i" "$TOKEN $i"
+done
+expect_file "$WORK/summary" "$(printf '%s 0\n%s 1\n%s 2\n%s 3' "$TOKEN" "$TOKEN" "$TOKEN" "$TOKEN")"
+pass "array of 4 + afterany dependent finished and wrote the expected files in $(secs "$(elapsed_ms "$t")")"
+
+# --- 3. afterok on a failing job ------------------------------------------------
+t=$(date +%s%N)
+submit F --chdir="$WORK" --output="$WORK/fail.log" --wrap 'exit 3'
+submit G --chdir="$WORK" --output="$WORK/never.log" --dependency="afterok:$F" --wrap "touch $WORK/never"
+wait_state "$F" FAILED 30
+wait_state "$G" CANCELLED 30
+[ ! -e "$WORK/never" ] || fail "the afterok dependent of a failed job ran"
+scontrol show job -o "$G" | grep -q 'Reason=DependencyNeverSatisfied' ||
+    fail "dependent cancelled for an unexpected reason: $(scontrol show job -o "$G" | grep -oE 'Reason=\S+')"
+pass "afterok dependent of a failed job cancelled (DependencyNeverSatisfied) in $(secs "$(elapsed_ms "$t")")"
+
+# --- 4. cancel a running task, requeue it ---------------------------------------
+t=$(date +%s%N)
+# two tasks side by side need 2 CPUs; on a 1-CPU node use one task
+CPUS=$(sinfo -h -o '%c' | head -n 1)
+LAST=1
+[ "${CPUS:-1}" -ge 2 ] || LAST=0
+submit L --chdir="$WORK" --output="$WORK/long-%a.log" --array=0-$LAST \
+    --wrap "echo \"\$\$ \${SLURM_RESTART_COUNT:-0}\" >> $WORK/long.\$SLURM_ARRAY_TASK_ID; sleep 60"
+wait_state "${L}_0" RUNNING 30
+wait_file "$WORK/long.0" 10
+PID=$(cut -d' ' -f1 "$WORK/long.0")
+[ -d "/proc/$PID" ] || fail "task ${L}_0 reported pid $PID, which is not running"
+t_cancel=$(date +%s%N)
+scancel "${L}_0" || fail "scancel ${L}_0 failed"
+wait_state "${L}_0" CANCELLED 30
+for _ in $(seq 1 100); do
+    [ -d "/proc/$PID" ] || break
+    sleep 0.1
+done
+[ ! -d "/proc/$PID" ] || fail "task ${L}_0 is CANCELLED but its shell (pid $PID) still runs"
+if [ $LAST -eq 1 ]; then
+    [ "$(job_state "${L}_1")" = RUNNING ] || fail "cancelling ${L}_0 disturbed ${L}_1 (now $(job_state "${L}_1"))"
+fi
+pass "scancel of running task ${L}_0: CANCELLED and its process gone in $(secs "$(elapsed_ms "$t_cancel")")"
+
+t_req=$(date +%s%N)
+scontrol requeue "${L}_0" || fail "scontrol requeue ${L}_0 failed"
+# a requeued job may start again after AuthInfo cred_expire (10 s) + 1 s
+wait_state "${L}_0" RUNNING 40
+for _ in $(seq 1 100); do
+    [ "$(wc -l <"$WORK/long.0")" -ge 2 ] && break
+    sleep 0.1
+done
+[ "$(sed -n 2p "$WORK/long.0" | cut -d' ' -f2)" = 1 ] ||
+    fail "requeued task did not run again with SLURM_RESTART_COUNT=1: $(tr '\n' '|' <"$WORK/long.0")"
+pass "cancelled task requeued and running again (restart 1) in $(secs "$(elapsed_ms "$t_req")")"
+scancel "$L" || fail "scancel $L failed"
+wait_state "${L}_0" CANCELLED 30
+[ $LAST -eq 0 ] || wait_state "${L}_1" CANCELLED 30
+say "section 4 took $(secs "$(elapsed_ms "$t")")"
+
+# --- 5. cluster down -------------------------------------------------------------
+if [ "$STARTED_BY_US" -eq 1 ]; then
+    t=$(date +%s%N)
+    "$CLUSTER" stop || fail "slurm-local.sh stop failed"
+    STARTED_BY_US=0
+    rc=0
+    "$CLUSTER" status >/dev/null 2>&1 || rc=$?
+    [ $rc -eq 3 ] || fail "after stop, slurm-local.sh status exits $rc (3 = stopped expected)"
+    if [ -e /etc/slurm/slurm.conf ] && head -n 1 /etc/slurm/slurm.conf | grep -q 'artpilot scripts/slurm-local.sh'; then
+        fail "our /etc/slurm/slurm.conf is still there after stop"
+    fi
+    pass "cluster stopped, config removed, in $(secs "$(elapsed_ms "$t")")"
+else
+    JOBS=()
+    say "cluster left running (it was running before this test)"
+fi
+
+say "all done in $(secs "$(elapsed_ms "$T_START")")"
+printf '%d passed, 0 failed\n' "$PASSED"
