@@ -190,7 +190,8 @@ node_line() {
 }
 
 write_conf() {
-    local host=$1 tmp
+    local host=$1 tmp node
+    node=$(node_line "$host") # exits the script on failure (set -e)
     tmp=$(mktemp "$CONF_DIR/.slurm.conf.XXXXXX")
     cat >"$tmp" <<EOF
 $MARKER
@@ -242,7 +243,7 @@ InactiveLimit=0
 ReturnToService=2
 SlurmctldTimeout=30
 SlurmdTimeout=60
-$(node_line "$host")
+$node
 PartitionName=local Nodes=$host Default=YES MaxTime=INFINITE State=UP
 EOF
     chmod 0644 "$tmp"

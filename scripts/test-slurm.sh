@@ -16,17 +16,30 @@
 # exits 1. Safe to run twice: each run works in a fresh directory and a
 # cluster found running is reused and left running.
 #
-# Environment: ARTPILOT_SLURM_DIR etc. as for slurm-local.sh.
+# Environment: ARTPILOT_SLURM_DIR etc. as for slurm-local.sh;
+# ARTPILOT_SLURM_TEST_LIMIT overall seconds for the waits (default 165).
 set -euo pipefail
 
 HERE=$(cd "$(dirname "$0")" && pwd)
 CLUSTER="$HERE/slurm-local.sh"
 DIR=${ARTPILOT_SLURM_DIR:-/tmp/artpilot-slurm}
 T_START=$(date +%s%N)
+# every wait below also stops at this overall deadline; start gets 2/3 of
+# it. The final stop takes ~1 s more (bounded at ~45 s if daemons hang).
+LIMIT=${ARTPILOT_SLURM_TEST_LIMIT:-165}
+DEADLINE=$(($(date +%s) + LIMIT))
 PASSED=0
 STARTED_BY_US=0
 WORK=""
 JOBS=()
+
+# until SECONDS: the epoch second at which a wait of SECONDS ends, capped
+# by the overall deadline.
+until_() {
+    local d=$(($(date +%s) + $1))
+    [ "$d" -le "$DEADLINE" ] || d=$DEADLINE
+    echo "$d"
+}
 
 say() { printf '[test-slurm %s] %s\n' "$(date +%H:%M:%S)" "$*"; }
 elapsed_ms() { echo $((($(date +%s%N) - $1) / 1000000)); }
@@ -77,7 +90,7 @@ job_state() {
 # wait_state JOB STATE SECONDS: poll until JOB is in STATE, else fail.
 wait_state() {
     local job=$1 want=$2 limit=$3 deadline s=""
-    deadline=$(($(date +%s) + limit))
+    deadline=$(until_ "$limit")
     while [ "$(date +%s)" -lt "$deadline" ]; do
         s=$(job_state "$job")
         [ "$s" = "$want" ] && return 0
@@ -88,13 +101,14 @@ wait_state() {
         esac
         sleep 0.1
     done
+    [ "$(date +%s)" -lt "$DEADLINE" ] || fail "overall limit of $LIMIT s reached waiting for job $job to be $want (state: ${s:-unknown})"
     fail "job $job not $want within $limit s (state: ${s:-unknown})"
 }
 
 # wait_file PATH SECONDS: poll until PATH is non-empty, else fail.
 wait_file() {
     local deadline
-    deadline=$(($(date +%s) + $2))
+    deadline=$(until_ "$2")
     while [ "$(date +%s)" -lt "$deadline" ]; do
         [ -s "$1" ] && return 0
         sleep 0.1
@@ -129,7 +143,9 @@ if "$CLUSTER" status >/dev/null 2>&1; then
 else
     STARTED_BY_US=1
     t=$(date +%s%N)
-    "$CLUSTER" start || fail "slurm-local.sh start failed"
+    # bounded: a hanging package download must not hold CI
+    timeout --kill-after=5 $((LIMIT * 2 / 3)) "$CLUSTER" start ||
+        fail "slurm-local.sh start failed or took over $((LIMIT * 2 / 3)) s"
     say "cluster started in $(secs "$(elapsed_ms "$t")")"
 fi
 for c in sbatch squeue sinfo scancel scontrol; do
