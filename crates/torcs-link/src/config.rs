@@ -41,6 +41,29 @@ pub struct LaunchConfig {
     /// Unset: only the last 20 lines are kept in memory (they are quoted in errors either way).
     #[serde(default)]
     pub log: Option<PathBuf>,
+    /// Make C stdio line-buffered in the server (coreutils' `libstdbuf.so` preloaded, as `stdbuf
+    /// -oL -eL` does), so TORCS's output arrives line by line instead of in 4 KiB blocks lost when
+    /// it is killed. Ignored when `libstdbuf.so` is not installed.
+    #[serde(default = "yes")]
+    pub line_buffered: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+impl LaunchConfig {
+    /// `program` with `args`, no extra environment, the current directory, no log file, line-buffered.
+    pub fn new(program: impl Into<PathBuf>, args: impl IntoIterator<Item = impl Into<String>>) -> Self {
+        Self {
+            program: program.into(),
+            args: args.into_iter().map(Into::into).collect(),
+            env: BTreeMap::new(),
+            cwd: None,
+            log: None,
+            line_buffered: true,
+        }
+    }
 }
 
 /// Unchecked configuration of [`crate::TorcsEnv`] (TOML `[env.torcs]`); defaults are docs/DESIGN.md §7's.
@@ -372,6 +395,7 @@ mod tests {
             env: BTreeMap::new(),
             cwd: None,
             log: None,
+            line_buffered: true,
         };
         let e = TorcsConfig::default()
             .launch(Some(launch))

@@ -27,6 +27,24 @@ pub const PORT_WAIT: Duration = Duration::from_secs(2);
 const OUTPUT_WAIT: Duration = Duration::from_millis(200);
 const POLL: Duration = Duration::from_millis(1);
 
+/// Where coreutils installs the preload library of `stdbuf` (Debian/Ubuntu, Fedora, Arch, …).
+const LIBSTDBUF: [&str; 4] = [
+    "/usr/libexec/coreutils/libstdbuf.so",
+    "/usr/lib/coreutils/libstdbuf.so",
+    "/usr/lib/x86_64-linux-gnu/coreutils/libstdbuf.so",
+    "/usr/lib64/coreutils/libstdbuf.so",
+];
+
+/// The environment that makes C stdio line-buffered (what `stdbuf -oL -eL` sets), if available.
+fn line_buffered_env(launch: &LaunchConfig) -> Option<[(String, String); 3]> {
+    let lib = LIBSTDBUF.iter().find(|p| std::path::Path::new(p).is_file())?;
+    let preload = match launch.env.get("LD_PRELOAD").cloned().or_else(|| std::env::var("LD_PRELOAD").ok()) {
+        Some(p) if !p.is_empty() => format!("{p}:{lib}"),
+        _ => (*lib).to_string(),
+    };
+    Some([("LD_PRELOAD".into(), preload), ("_STDBUF_O".into(), "L".into()), ("_STDBUF_E".into(), "L".into())])
+}
+
 /// The watchdog: reads the group id, then blocks on its stdin. `done` = the owner ended the group
 /// itself; end of file = the owner died: SIGTERM the group, wait [`TERM_GRACE`], SIGKILL it. It
 /// ignores the terminal's and the owner's signals and runs in its own process group.
@@ -192,6 +210,10 @@ impl ServerProcess {
         if let Some(cwd) = &launch.cwd {
             cmd.current_dir(cwd);
         }
+        let buffered = if launch.line_buffered { line_buffered_env(launch) } else { None };
+        if let Some(vars) = &buffered {
+            cmd.envs(vars.iter().map(|(k, v)| (k.as_str(), v.as_str())));
+        }
         let mut child = match cmd.spawn() {
             Ok(c) => c,
             Err(source) => {
@@ -202,7 +224,8 @@ impl ServerProcess {
         };
         let pid = child.id() as i32;
         watchdog.arm(pid);
-        output.note(&format!("--- torcs-link: launched {program} {:?} (pid {pid}) ---", launch.args));
+        let how = if buffered.is_some() { ", line-buffered" } else { "" };
+        output.note(&format!("--- torcs-link: launched {program} {:?} (pid {pid}{how}) ---", launch.args));
         let mut this = Self { pid, program, leader_status: None, ended: false, watchdog, output };
         let streams = [
             child.stdout.take().map(|s| Box::new(s) as Box<dyn std::io::Read + Send>),

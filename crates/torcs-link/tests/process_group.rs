@@ -229,3 +229,30 @@ fn a_busy_port_is_a_typed_error_naming_it() {
     assert!(survivors(&m).is_empty(), "nothing was launched");
     drop(holder);
 }
+
+#[test]
+fn line_buffering_preloads_libstdbuf_when_installed() {
+    let installed = ["/usr/libexec/coreutils/libstdbuf.so", "/usr/lib/coreutils/libstdbuf.so"]
+        .iter()
+        .any(|p| std::path::Path::new(p).is_file());
+    for line_buffered in [true, false] {
+        let mut l = torcs_link::LaunchConfig::new(
+            "/bin/sh",
+            ["-c", "echo \"out=[$_STDBUF_O] preload=[$LD_PRELOAD]\""],
+        );
+        l.line_buffered = line_buffered;
+        let mut p = ServerProcess::spawn(&l, None).unwrap();
+        let mut out = None;
+        for _ in 0..500 {
+            if let Err(TorcsError::ServerExited { output, .. }) = p.check_alive() {
+                out = Some(output);
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        let out = out.expect("sh exits");
+        let on = line_buffered && installed;
+        assert_eq!(out.contains("out=[L]"), on, "{out:?}");
+        assert_eq!(out.contains("libstdbuf.so]"), on, "{out:?}");
+    }
+}

@@ -18,6 +18,7 @@ fn launch(port: u16, extra: &[&str]) -> LaunchConfig {
         env: [("SCR_SIM_TEST".to_string(), "1".to_string())].into(),
         cwd: Some(std::env::temp_dir()),
         log: None,
+        line_buffered: true,
     }
 }
 

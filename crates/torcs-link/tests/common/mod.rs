@@ -44,6 +44,7 @@ pub(crate) fn launcher(mode: &str, port: u16, extra: &[&str], marker: &str) -> L
         .into(),
         cwd: Some(std::env::temp_dir()),
         log: None,
+        line_buffered: true,
     }
 }
 
@@ -57,6 +58,7 @@ pub(crate) fn direct(port: u16, extra: &[&str], marker: &str) -> LaunchConfig {
         env: [("TORCS_LINK_TEST_MARKER".to_string(), marker.to_string())].into(),
         cwd: None,
         log: None,
+        line_buffered: true,
     }
 }
 
