@@ -1,4 +1,4 @@
-//! DDPG benches (DESIGN §9): one `update` at batch 64 for (state 10, action 1, [64, 64]) and
+//! DDPG benches (docs/DESIGN.md §9): one `update` at batch 64 for (state 10, action 1, [64, 64]) and
 //! (state 29, action 3, [300, 600]); `act` at batch 1; the actor forward pass at batch 1 and 64.
 //! One thread (`Par::Seq`). Run: `cargo bench --bench ddpg`.
 #![allow(missing_docs)]

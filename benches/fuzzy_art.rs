@@ -1,4 +1,4 @@
-//! Fuzzy ART choice/vigilance loop at d = 5 (DESIGN §3, §9), f32 and f64.
+//! Fuzzy ART choice/vigilance loop at d = 5 (docs/DESIGN.md §3, §9), f32 and f64.
 //!
 //! - `learn_*/N`: one `learn` on a network with N committed categories at ρ = 0.9. The networks are
 //!   grown at ρ = 0.97 on seeded uniform inputs until exactly N categories exist, then their

@@ -1,6 +1,6 @@
 //! sim2d `step` (move, exact collision test, five ray casts) on the training layout (15 obstacles +
 //! 4 borders) and on a 200-obstacle layout; plus the collision test and the sensors alone.
-//! DESIGN §9 target: `step` on the training layout ≤ 1.5 µs on one core.
+//! docs/DESIGN.md §9 target: `step` on the training layout ≤ 1.5 µs on one core.
 //!
 //! `cargo bench --bench sim2d -- --warm-up-time 1 --measurement-time 3`
 #![allow(missing_docs)]

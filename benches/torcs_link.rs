@@ -1,4 +1,4 @@
-//! torcs-link: parse + format of one real TORCS 1.3.7 message (DESIGN §9 target ≤ 5 µs per step),
+//! torcs-link: parse + format of one real TORCS 1.3.7 message (docs/DESIGN.md §9 target ≤ 5 µs per step),
 //! the parts alone, one simulator step, and one `TorcsEnv` step against the in-process loopback
 //! simulator over real UDP (lockstep).
 //!

@@ -1,10 +1,10 @@
-//! The calibration search of DESIGN §6 that chose the built-in seeds (crate README).
+//! The calibration search of docs/DESIGN.md §6 that chose the built-in seeds (crate README).
 //!
 //! For each built-in (training: 15 obstacles; generalization: 20; generalization-dense: 30),
 //! candidate seeds are tried in increasing order from a base (training 1000, generalization
 //! 2000, generalization-dense 3000); a seed is kept when, for every K in 1..=20, the `circle`
 //! baseline scores below 200 both from the exact start pose and as the mean of 10
-//! evaluation-jitter episodes (seeds 0..10) — DESIGN §6's rule — and, so that no layout is
+//! evaluation-jitter episodes (seeds 0..10) — docs/DESIGN.md §6's rule — and, so that no layout is
 //! impossible, the `reactive` baseline averages at least 100 over the same 10 jittered episodes.
 //! The first 1 / 10 / 10 kept seeds are the built-ins.
 //!

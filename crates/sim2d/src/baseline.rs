@@ -198,7 +198,7 @@ pub fn evaluate_baseline(
 }
 
 /// The largest `circle` mean reward over K = 1..=20 on `layout` under the calibration rule of
-/// DESIGN §6 as this crate applies it (crate README): for each K, both the episode from the
+/// docs/DESIGN.md §6 as this crate applies it (crate README): for each K, both the episode from the
 /// paper's exact start pose and the mean of 10 evaluation-jitter episodes (seeds 0..10) count.
 /// Returns (worst K, its reward). The rule holds when the reward is below 200.
 ///

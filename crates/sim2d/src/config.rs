@@ -26,7 +26,7 @@ impl Default for Jitter {
 impl Jitter {
     /// No jitter.
     pub const NONE: Self = Self { heading_deg: 0.0, position_px: 0.0 };
-    /// The evaluation default of DESIGN §6: ±30°, ±10 px.
+    /// The evaluation default of docs/DESIGN.md §6: ±30°, ±10 px.
     pub const EVALUATION: Self = Self { heading_deg: 30.0, position_px: 10.0 };
 
     /// Whether this jitter draws nothing.
@@ -64,7 +64,7 @@ pub struct Physics {
 }
 
 impl Physics {
-    /// Table 1 of the paper with DESIGN §6: 1,000 steps, 3 px/step, 6°/step, 60 px sensors.
+    /// Table 1 of the paper with docs/DESIGN.md §6: 1,000 steps, 3 px/step, 6°/step, 60 px sensors.
     pub fn paper() -> Self {
         Self { max_steps: 1000, speed: 3.0, turn_rad: 6f64.to_radians(), sensor_range: 60.0 }
     }

@@ -17,7 +17,7 @@ const JITTER_TRIES: u32 = 1000;
 const TAG: &[u8; 8] = b"SIM2D\0\0\0";
 const VERSION: u32 = 1;
 
-/// The paper's 2D obstacle world (DESIGN §6) as an [`rl_core::Env`].
+/// The paper's 2D obstacle world (docs/DESIGN.md §6) as an [`rl_core::Env`].
 ///
 /// Observation: the five sensor readings in [0, 1]; action: one steering value in [-1, 1].
 /// Per step: θ ← θ + turn·a, the centre moves `speed` px along θ, then the collision test, then

@@ -7,7 +7,7 @@ use rl_core::rng::stream;
 use crate::geometry::{FIELD_SIZE, Rect, START_POSE};
 use crate::{LayoutError, builtin};
 
-/// Parameters of the seeded rejection generator (DESIGN §6).
+/// Parameters of the seeded rejection generator (docs/DESIGN.md §6).
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GeneratorSpec {

@@ -57,7 +57,7 @@ fn generator_is_deterministic_and_seed_dependent() {
     assert_ne!(a, GeneratorSpec::new(43, 15).generate("c").unwrap());
 }
 
-/// DESIGN §6: `circle` stays below 200 for every K in 1..=20 on every built-in layout (both from
+/// docs/DESIGN.md §6: `circle` stays below 200 for every K in 1..=20 on every built-in layout (both from
 /// the exact start pose and as the mean of 10 evaluation-jitter episodes).
 #[test]
 fn calibration_rule_holds_for_every_builtin_layout() {
