@@ -33,7 +33,8 @@ impl Adam {
     }
 
     /// [`Adam::step`] followed, in the same pass, by the soft update
-    /// target ← τ·params + (1 − τ)·target (Lillicrap et al. 2015).
+    /// target ← τ·params + (1 − τ)·target (Lillicrap et al. 2015, Algorithm 1 step 15; the same
+    /// formula as [`crate::ops::soft_update`], applied to each block of freshly stepped parameters).
     ///
     /// # Panics
     /// If the slices do not have the optimiser's length.
@@ -57,7 +58,7 @@ impl Adam {
         let bc2 = 1.0 - f64::from(self.beta2).powf(t);
         let step_size = (f64::from(self.lr) / bc1) as f32;
         let inv_bc2_sqrt = (1.0 / bc2.sqrt()) as f32;
-        kernels::adam_step(
+        kernels::adam_step_and_soft_update(
             params,
             grads,
             &mut self.m,

@@ -88,6 +88,16 @@ pub enum ParamsError {
     },
 }
 
+/// A kernel level was asked for that this CPU cannot run (see [`crate::ops::with_kernel_level`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("kernel level {requested:?} needs CPU features this CPU lacks; it supports up to {available:?}")]
+pub struct UnsupportedKernelLevel {
+    /// The level asked for.
+    pub requested: crate::ops::KernelLevel,
+    /// The best level this CPU supports.
+    pub available: crate::ops::KernelLevel,
+}
+
 /// Failure of a [`crate::Ddpg`], a [`crate::Td3`] or one of their parts.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]

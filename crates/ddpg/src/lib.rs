@@ -19,7 +19,7 @@ pub use agent::{Ddpg, FINAL_LAYER_BOUND};
 pub use checkpoint::{
     METADATA_FILE, MODEL_FORMAT_VERSION, ModelMetadata, NetMetadata, STATE_FORMAT_VERSION, WEIGHTS_FILE,
 };
-pub use error::{DdpgError, ParamsError};
+pub use error::{DdpgError, ParamsError, UnsupportedKernelLevel};
 pub use mlp::{Activation, Mlp, MlpWorkspace, THIN_OUTPUTS};
 pub use noise::{GaussianNoise, Noise, OrnsteinUhlenbeck, standard_normal};
 pub use params::{DdpgParams, DdpgValidParams, NoiseParams};
@@ -31,7 +31,15 @@ pub use train::{
     twin_bellman_targets,
 };
 
-/// Flat-slice kernels used by the networks, exposed for tests and benches.
+/// Flat-slice kernels used by the networks and the choice of their instruction-set level, exposed
+/// for tests and benches.
 pub mod ops {
-    pub use crate::kernels::soft_update;
+    pub use crate::kernels::{KernelLevel, detected_kernel_level, kernel_level, with_kernel_level};
+
+    /// Soft target update θ' ← τθ + (1 − τ)θ' (Lillicrap et al. 2015) of a whole parameter vector:
+    /// the formula training runs fused into the Adam pass ([`crate::Adam::step_and_soft_update`]),
+    /// on its own.
+    pub fn soft_update(target: &mut [f32], online: &[f32], tau: f32) {
+        crate::kernels::soft_update_params(target, online, tau);
+    }
 }
