@@ -1,22 +1,40 @@
-//! DDPG benches (DESIGN §9): one `update` at batch 64 for (state 10, action 1, [64, 64]) and
-//! (state 29, action 3, [300, 600]); `act` at batch 1; the actor forward pass at batch 1 and 64.
-//! One thread (`Par::Seq`). Run: `cargo bench --bench ddpg`.
+//! DDPG and TD3 benches (docs/DESIGN.md §9): one DDPG `update` at batch 64 for (state 10, action 1,
+//! [64, 64]) and (state 29, action 3, [300, 600]); one TD3 `update` at the paper-2d shape (state 10,
+//! action 1, [64, 64], batch 64; the mean over its delay cycle: every 2nd update also trains the
+//! actor); `act` at batch 1; the actor forward pass at batch 1 and 64. One thread (`Par::Seq`).
+//! Run: `cargo bench --bench ddpg`.
 #![allow(missing_docs)]
 
 use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use ddpg::{Ddpg, DdpgParams};
+use ddpg::{Ddpg, DdpgParams, Td3, Td3Params};
 use rand::RngExt;
 use rl_core::rng::{RlRng, stream};
 use rl_core::{Agent, Mode, Transition};
 
-/// An agent past warm-up with 10,000 random transitions stored and 100 updates done.
+/// A DDPG agent past warm-up with 10,000 random transitions stored and 100 updates done.
 fn agent(s: usize, a: usize, hidden: &[usize]) -> (Ddpg, RlRng) {
     let mut rng = stream(1, "bench");
     let p = DdpgParams::default().hidden(hidden.to_vec()).replay_capacity(10_000).warmup_steps(0);
     let mut agent = Ddpg::new(p.check().expect("params"), s, a, &mut rng).expect("agent");
+    fill(&mut agent, &mut rng);
+    (agent, rng)
+}
+
+/// The same for TD3 (default delay 2, smoothing 0.2 / 0.5).
+fn td3(s: usize, a: usize, hidden: &[usize]) -> (Td3, RlRng) {
+    let mut rng = stream(1, "bench");
+    let p = Td3Params::default().hidden(hidden.to_vec()).replay_capacity(10_000).warmup_steps(0);
+    let mut agent = Td3::new(p.check().expect("params"), s, a, &mut rng).expect("agent");
+    fill(&mut agent, &mut rng);
+    (agent, rng)
+}
+
+/// Stores 10,000 random transitions and does 100 updates.
+fn fill(agent: &mut dyn Agent, rng: &mut RlRng) {
+    let (s, a) = (agent.state_dim(), agent.action_dim());
     for _ in 0..10_000 {
         let st: Vec<f32> = (0..s).map(|_| rng.random::<f32>()).collect();
         let ac: Vec<f32> = (0..a).map(|_| 2.0 * rng.random::<f32>() - 1.0).collect();
@@ -31,9 +49,8 @@ fn agent(s: usize, a: usize, hidden: &[usize]) -> (Ddpg, RlRng) {
         agent.observe(t).expect("observe");
     }
     for _ in 0..100 {
-        agent.update(&mut rng).expect("update");
+        agent.update(rng).expect("update");
     }
-    (agent, rng)
 }
 
 const CASES: [(usize, usize, &[usize]); 2] = [(10, 1, &[64, 64]), (29, 3, &[300, 600])];
@@ -50,6 +67,11 @@ fn bench_update(c: &mut Criterion) {
             b.iter(|| black_box(agent.update(&mut rng).expect("update")))
         });
     }
+    let (s, a, h) = CASES[0];
+    let (mut agent, mut rng) = td3(s, a, h);
+    g.bench_function(BenchmarkId::new("td3_update", name(s, a, h)), |b| {
+        b.iter(|| black_box(agent.update(&mut rng).expect("update")))
+    });
     g.finish();
 }
 

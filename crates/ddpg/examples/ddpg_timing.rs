@@ -1,4 +1,5 @@
 //! Quick wall-clock timing of `update` and `act` (the criterion bench is the root `benches/ddpg.rs`).
+//! Arguments: none (both DDPG shapes), `small`, `big`, or `td3` (TD3 at the paper-2d shape).
 #![allow(clippy::print_stdout, missing_docs)]
 use std::time::Instant;
 
@@ -57,8 +58,50 @@ fn thin_layers() {
     }
 }
 
+/// TD3's update at the paper-2d shape, each call timed on its own and split into the critic-only
+/// updates and the delayed ones that also train the actor and move the targets.
+fn td3_timing(n: usize) {
+    let mut rng = rl_core::rng::stream(1, "bench");
+    let p = ddpg::Td3Params::default().replay_capacity(10_000).warmup_steps(0).check().unwrap();
+    let mut agent = ddpg::Td3::new(p, 10, 1, &mut rng).unwrap();
+    for _ in 0..2000 {
+        let st: Vec<f32> = (0..10).map(|_| rng.random::<f32>()).collect();
+        let ac = [rng.random::<f32>() * 2.0 - 1.0];
+        let nx: Vec<f32> = (0..10).map(|_| rng.random::<f32>()).collect();
+        let t =
+            Transition { state: &st, action: &ac, reward: rng.random(), next_state: &nx, terminated: false };
+        agent.observe(t).unwrap();
+    }
+    for _ in 0..50 {
+        agent.update(&mut rng).unwrap();
+    }
+    let (mut critic_only, mut with_actor) = (Vec::new(), Vec::new());
+    let c0 = cpu_ns();
+    for _ in 0..n {
+        let t = Instant::now();
+        let st = agent.update(&mut rng).unwrap().unwrap();
+        let us = t.elapsed().as_secs_f64() * 1e6;
+        if st.policy_loss.is_some() { with_actor.push(us) } else { critic_only.push(us) }
+    }
+    let cpu = (cpu_ns() - c0) as f64 / n as f64 / 1e3;
+    let mean = (critic_only.iter().sum::<f64>() + with_actor.iter().sum::<f64>()) / n as f64;
+    let stats = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        (v[0], v[v.len() / 10], v[v.len() / 2])
+    };
+    let (c, w) = (stats(&mut critic_only), stats(&mut with_actor));
+    println!(
+        "td3 update s10 a1 [64, 64]: wall mean {mean:.1} us, on-CPU mean {cpu:.1} us; critic-only min {:.1} / p10 {:.1} / median {:.1} us; with actor + targets min {:.1} / p10 {:.1} / median {:.1} us",
+        c.0, c.1, c.2, w.0, w.1, w.2
+    );
+}
+
 fn main() {
     thin_layers();
+    if std::env::args().nth(1).as_deref() == Some("td3") {
+        td3_timing(20000);
+        return;
+    }
     let which = std::env::args().nth(1).unwrap_or_default();
     for (s, a, h, n) in [(10, 1, vec![64, 64], 20000), (29, 3, vec![300, 600], 300)] {
         if (which == "small" && s != 10) || (which == "big" && s == 10) {
