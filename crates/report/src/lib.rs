@@ -2,6 +2,7 @@
 
 mod analysis;
 mod error;
+mod figures;
 pub mod files;
 mod markdown;
 pub mod paper;
@@ -23,25 +24,6 @@ pub use spec::{
     SPEC_FORMAT,
 };
 
-use plot::Series;
-
-fn series(r: &Report, get: impl Fn(&ArmReport) -> &Vec<CurvePoint>) -> Vec<Series> {
-    r.arms
-        .iter()
-        .map(|a| {
-            let c = get(a);
-            Series {
-                name: a.name.clone(),
-                steps: c.iter().map(|p| p.step as f64).collect(),
-                mean: c.iter().map(|p| p.mean).collect(),
-                // 95% CI of the mean over seeds; min–max with a single seed.
-                low: c.iter().map(|p| if p.ci95.is_finite() { p.mean - p.ci95 } else { p.min }).collect(),
-                high: c.iter().map(|p| if p.ci95.is_finite() { p.mean + p.ci95 } else { p.max }).collect(),
-            }
-        })
-        .collect()
-}
-
 /// Builds the report of the experiment directory `dir` from `spec` and the runs' files, and writes
 /// `report.md`, `summary.json` and the figures into `dir`; returns the report and the paths written.
 ///
@@ -61,36 +43,7 @@ pub fn write_report(dir: &Path, spec: &ReportSpec) -> Result<(Report, Vec<PathBu
     })?;
     rl_core::io::write_atomic(&js, text.as_bytes()).map_err(|e| ReportError::io(&js, e))?;
     let mut out = vec![md, js];
-    let torcs = r.env.is_torcs();
-    for (stem, title, y, s) in [
-        (
-            "avg_episode_reward",
-            if torcs {
-                "avg_episode_reward on the training track (Fig. 7)"
-            } else {
-                "avg_episode_reward on the training layout (Fig. 4)"
-            },
-            "avg_episode_reward",
-            series(&r, |a| &a.reward_curve),
-        ),
-        (
-            "q_loss",
-            if torcs { "q_loss (Fig. 8)" } else { "q_loss (Fig. 5)" },
-            "q_loss",
-            series(&r, |a| &a.q_loss_curve),
-        ),
-        (
-            "policy_loss",
-            if torcs { "policy_loss (Fig. 9)" } else { "policy_loss (Fig. 6)" },
-            "policy_loss",
-            series(&r, |a| &a.policy_loss_curve),
-        ),
-    ] {
-        let p = dir.join(stem);
-        plot::figure(&p, title, y, &s)?;
-        out.push(p.with_extension("svg"));
-        out.push(p.with_extension("png"));
-    }
+    out.extend(figures::write_figures(dir, &r)?);
     Ok((r, out))
 }
 

@@ -3,6 +3,7 @@
 use std::fmt::Write as _;
 
 use crate::analysis::{ArmReport, Comparison, ModelReport, Report, mean};
+use crate::figures;
 use crate::files::Model;
 use crate::paper::paper_column;
 use crate::spec::{EnvKind, FamilySpec, ReportSpec};
@@ -111,6 +112,25 @@ fn layout_tables(s: &mut String, r: &Report, table: &str) {
             }
             let _ = writeln!(s, "{avg}\n");
         }
+    }
+}
+
+fn generalization_figures(s: &mut String, r: &Report) {
+    for (fi, f) in r.families.iter().enumerate() {
+        let (bars, summary) = figures::generalization_stems(r, fi);
+        let _ = writeln!(s, "## Generalization figures{}\n", family_title(r, f));
+        let _ = writeln!(
+            s,
+            "![generalization test, family {}]({bars}.svg)\n\n*{}*\n",
+            f.name,
+            figures::bars_caption(r, f)
+        );
+        let _ = writeln!(
+            s,
+            "![generalization test per arm and seed, family {}]({summary}.svg)\n\n*{}*\n",
+            f.name,
+            figures::summary_caption(r, f)
+        );
     }
 }
 
@@ -265,9 +285,9 @@ fn statistics(s: &mut String, r: &Report) {
         );
         let _ = writeln!(
             s,
-            "**Power:** {undetectable} of the {} observed differences are smaller than the difference \
-             these seeds could detect with power 0.8; such a difference is not evidence of no effect, \
-             only of too few seeds to see one of that size.\n",
+            "**Power:** {undetectable} of the {} observed differences are smaller than the smallest \
+             difference these seeds detect with power 0.8; for those, \"not significant\" means too few \
+             seeds to see an effect of that size, not evidence that there is none.\n",
             rows.len()
         );
     }
@@ -329,11 +349,10 @@ fn paper_table(s: &mut String, r: &Report) {
 
 fn training(s: &mut String, r: &Report) {
     let figs = if r.env.is_torcs() { "Figs. 7–9" } else { "Figs. 4–6" };
-    let _ = writeln!(s, "## Training ({figs}: mean over seeds, band = 95% CI of the mean)\n");
-    let _ = writeln!(
-        s,
-        "![avg_episode_reward](avg_episode_reward.svg)\n![q_loss](q_loss.svg)\n![policy_loss](policy_loss.svg)\n"
-    );
+    let _ = writeln!(s, "## Training ({figs}: mean over seeds, band = {})\n", figures::ci_words());
+    for (stem, title, y, _) in figures::curve_figures(r) {
+        let _ = writeln!(s, "![{title}]({stem}.svg)\n\n*{}*\n", figures::curve_caption(r, y));
+    }
     let restarts = r.arms.iter().any(|a| a.server_restarts.iter().any(|&n| n > 0));
     let _ = writeln!(
         s,
@@ -379,6 +398,7 @@ pub fn markdown(r: &Report, spec: &ReportSpec) -> String {
     let mut s = String::new();
     let (table, _) = intro(&mut s, r, spec);
     layout_tables(&mut s, r, table);
+    generalization_figures(&mut s, r);
     summary_tables(&mut s, r);
     statistics(&mut s, r);
     paper_table(&mut s, r);

@@ -121,6 +121,15 @@ fn report_from_files_matches_hand_computed_cells() {
     assert_eq!(r.arms[0].server_restarts, [0, 1]);
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
     assert!(md.contains("| 1 | g:1 | 7.50 | 40.00 | 50.00 |"), "{md}");
+    // The figures say what their bands are; the curves' bands are bootstrap CIs within the seeds' range.
+    let svg = std::fs::read_to_string(dir.join("avg_episode_reward.svg")).unwrap();
+    assert!(svg.contains("percentile"), "caption in the figure");
+    assert!(
+        md.contains("band: 95% percentile bootstrap CI of the mean over seeds (10,000 seeded resamples)")
+    );
+    for p in &r.arms[0].reward_curve {
+        assert!(p.min <= p.bootstrap_ci95.0 && p.bootstrap_ci95.1 <= p.max, "{p:?}");
+    }
     assert!(md.contains("server restarts (per seed)"), "{md}");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
@@ -159,4 +168,16 @@ fn several_families_get_one_table_each() {
         assert!(md.contains(title), "{title}\n{md}");
     }
     assert!(md.contains("| 1 | h-dense:1 | 2.00 | 8.50 | 5.00 |"), "{md}");
+    // One pair of generalization figures per family, shown in report.md.
+    for stem in [
+        "generalization",
+        "generalization_summary",
+        "generalization-h-dense",
+        "generalization_summary-h-dense",
+    ] {
+        for ext in ["svg", "png"] {
+            assert!(dir.join(format!("{stem}.{ext}")).is_file(), "{stem}.{ext}");
+        }
+        assert!(md.contains(&format!("]({stem}.svg)")), "{stem}");
+    }
 }
