@@ -1,4 +1,4 @@
-//! The DDPG agent (Lillicrap et al. 2015, Algorithm 1; DESIGN §4).
+//! The DDPG agent (Lillicrap et al. 2015, Algorithm 1; docs/DESIGN.md §4).
 
 use rand::Rng;
 use rl_core::{AgentError, Mode, Real, Transition, UpdateStats};
@@ -137,7 +137,7 @@ impl Ddpg {
         self.updates
     }
 
-    /// Action components that μ(s) + noise pushed outside [−1, 1] and that were clipped (DESIGN §4).
+    /// Action components that μ(s) + noise pushed outside [−1, 1] and that were clipped (docs/DESIGN.md §4).
     pub fn clipped_actions(&self) -> u64 {
         self.explorer.clipped_actions
     }

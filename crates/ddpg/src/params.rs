@@ -9,7 +9,7 @@ use crate::error::ParamsError;
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum NoiseParams {
-    /// a = clip(μ(s) + N(0, σ²), −1, 1), independent per step (DESIGN §4 default).
+    /// a = clip(μ(s) + N(0, σ²), −1, 1), independent per step (docs/DESIGN.md §4 default).
     Gaussian {
         /// Standard deviation (default 0.1).
         #[serde(default = "default_sigma")]
@@ -48,7 +48,7 @@ impl Default for NoiseParams {
     }
 }
 
-/// DDPG hyper-parameters as written in a config file (unchecked; defaults = DESIGN §4).
+/// DDPG hyper-parameters as written in a config file (unchecked; defaults = docs/DESIGN.md §4).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DdpgParams {

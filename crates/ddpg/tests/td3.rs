@@ -1,71 +1,21 @@
-//! TD3 through its public API: the target (smoothing, clipped double-Q) on hand-set networks, the
-//! gradients of both critics and the actor against finite differences of independently computed
-//! losses, the delay schedule, determinism, resume, model files and errors.
+//! TD3's update maths through its public API: the target (smoothing, clipped double-Q) on hand-set
+//! networks, the gradients of both critics and the actor against finite differences of
+//! independently computed losses, the delay schedule, acting and initialisation.
 
 #[path = "support/common.rs"]
 mod common;
+#[path = "support/td3.rs"]
+mod td3_support;
 
 use common::*;
 use ddpg::{
-    Ddpg, DdpgError, DdpgParams, Mlp, NoiseParams, Td3, Td3Params, smoothed_target_actions, standard_normal,
+    DdpgError, Mlp, NoiseParams, Td3, Td3Params, smoothed_target_actions, standard_normal,
     twin_bellman_targets,
 };
 use rand::RngExt;
-use rl_core::rng::{RlRng, stream};
-use rl_core::{Agent, AgentError, Mode, Persist, Transition, UpdateStats};
-
-fn bits(v: &[f32]) -> Vec<u32> {
-    v.iter().map(|x| x.to_bits()).collect()
-}
-
-fn td3(p: Td3Params, s: usize, a: usize, seed: u64) -> Td3 {
-    Td3::new(p.check().unwrap(), s, a, &mut stream(seed, "init")).unwrap()
-}
-
-fn small() -> Td3Params {
-    Td3Params::default().hidden(vec![16, 12]).batch_size(8).replay_capacity(100).warmup_steps(10)
-}
-
-fn tr<'a>(s: &'a [f32], a: &'a [f32], r: f32, s2: &'a [f32], terminated: bool) -> Transition<'a> {
-    Transition { state: s, action: a, reward: f64::from(r), next_state: s2, terminated }
-}
-
-/// s' = clip(s + 0.3 a), r = −|s'|₁, terminated at the border.
-fn toy_step(s: &[f32], a: &[f32]) -> (Vec<f32>, f32, bool) {
-    let next: Vec<f32> =
-        s.iter().enumerate().map(|(i, &x)| (x + 0.3 * a[i % a.len()]).clamp(-2.0, 2.0)).collect();
-    let r = -next.iter().map(|x| x.abs()).sum::<f32>();
-    (next.clone(), r, next[0].abs() >= 2.0)
-}
-
-/// `n` act/step/observe/update cycles, logging the bits of every action and loss (a policy loss as
-/// its bits, or u64::MAX when the update did not train the actor).
-fn run(ag: &mut Td3, state: &mut Vec<f32>, rngs: &mut (RlRng, RlRng), n: usize, log: &mut Vec<u64>) {
-    for _ in 0..n {
-        let a = ag.act(state, Mode::Explore, &mut rngs.0).unwrap();
-        let (next, r, term) = toy_step(state, &a);
-        ag.observe(tr(state, &a, r, &next, term)).unwrap();
-        log.extend(a.iter().map(|x| u64::from(x.to_bits())));
-        if let Some(st) = ag.update(&mut rngs.1).unwrap() {
-            log.push(st.q_loss.to_bits());
-            log.push(q2(&st).to_bits());
-            log.push(st.policy_loss.map_or(u64::MAX, f64::to_bits));
-        }
-        if term {
-            ag.begin_episode();
-            *state = vec![0.1; state.len()];
-        } else {
-            *state = next;
-        }
-    }
-}
-
-fn q2(st: &UpdateStats) -> f64 {
-    let extra: Vec<_> = st.extra.iter().collect();
-    assert_eq!(extra.len(), 1);
-    assert_eq!(extra[0].0, "q2_loss");
-    extra[0].1
-}
+use rl_core::rng::stream;
+use rl_core::{Agent, AgentError, Mode, Transition};
+use td3_support::*;
 
 #[test]
 fn smoothing_and_twin_targets_on_hand_values() {
@@ -88,12 +38,6 @@ fn smoothing_and_twin_targets_on_hand_values() {
     // A NaN in either critic is not hidden by the min.
     twin_bellman_targets(&[0.0, 0.0], &[0.0, 0.0], &[f32::NAN, 1.0], &[1.0, f32::NAN], 0.5, &mut y[..2]);
     assert!(y[0].is_nan() && y[1].is_nan());
-}
-
-fn tmpdir(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("td3-test-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
 }
 
 /// Writes a model file whose tensors are `tensors` ((name, [out, in] shape, row-major values)) and
@@ -299,172 +243,6 @@ fn actor_and_targets_change_only_on_every_policy_delay_th_update() {
             }
         }
     }
-}
-
-#[test]
-fn same_seed_gives_bit_identical_runs() {
-    let go = || {
-        let mut ag = td3(small(), 3, 2, 9);
-        let mut log = Vec::new();
-        run(&mut ag, &mut vec![0.1; 3], &mut (stream(9, "n"), stream(9, "r")), 60, &mut log);
-        (log, bits(ag.actor().params()), bits(ag.critic_target(2).params()))
-    };
-    let (a, b) = (go(), go());
-    assert!(a.0.len() > 60 * 2 + 50 * 3 - 1);
-    assert_eq!(a, b);
-}
-
-#[test]
-fn save_state_load_state_continues_bit_identically() {
-    for noise in [
-        NoiseParams::Gaussian { sigma: 0.2 },
-        NoiseParams::OrnsteinUhlenbeck { theta: 0.15, sigma: 0.2, dt: 1.0 },
-    ] {
-        // Delay 3; updates start at step 10 (warm-up), so the checkpoint after 44 steps follows 35
-        // updates: mid-cycle (35 % 3 = 2).
-        let p = small().noise(noise).replay_capacity(30).policy_delay(3);
-        let mut whole = td3(p.clone(), 3, 2, 7);
-        let mut state = vec![0.1; 3];
-        let mut rngs = (stream(7, "n"), stream(7, "r"));
-        let mut log_whole = Vec::new();
-        run(&mut whole, &mut state, &mut rngs, 80, &mut log_whole);
-        let mut first = td3(p.clone(), 3, 2, 7);
-        let mut state = vec![0.1; 3];
-        let mut rngs = (stream(7, "n"), stream(7, "r"));
-        let mut log = Vec::new();
-        run(&mut first, &mut state, &mut rngs, 44, &mut log);
-        assert_eq!(first.updates() % 3, 2);
-        let mut bytes = Vec::new();
-        first.save_state(&mut bytes).unwrap();
-        drop(first);
-        let mut second = td3(p.clone(), 3, 2, 99);
-        second.load_state(&mut bytes.as_slice()).unwrap();
-        run(&mut second, &mut state, &mut rngs, 36, &mut log);
-        assert_eq!(log, log_whole);
-        for i in [1, 2] {
-            assert_eq!(bits(second.critic(i).params()), bits(whole.critic(i).params()));
-            assert_eq!(bits(second.critic_target(i).params()), bits(whole.critic_target(i).params()));
-            assert_eq!(second.critic_adam(i), whole.critic_adam(i));
-        }
-        assert_eq!(bits(second.actor_target().params()), bits(whole.actor_target().params()));
-        assert_eq!((second.updates(), second.actor_updates()), (whole.updates(), whole.actor_updates()));
-        // Another shape, a truncated state and a DDPG state are refused.
-        let mut other = td3(p.clone().hidden(vec![16, 13]), 3, 2, 7);
-        assert!(other.load_state(&mut bytes.as_slice()).is_err());
-        assert!(other.load_state(&mut &bytes[..bytes.len() - 3]).is_err());
-        let ddpg = Ddpg::new(DdpgParams::default().check().unwrap(), 3, 2, &mut stream(0, "i")).unwrap();
-        let mut dbytes = Vec::new();
-        ddpg.save_state(&mut dbytes).unwrap();
-        let e = td3(p, 3, 2, 7).load_state(&mut dbytes.as_slice()).unwrap_err().to_string();
-        assert!(e.contains("TD3STATE"), "{e}");
-    }
-}
-
-#[test]
-fn model_files_hold_the_actor_and_both_critics() {
-    let mut ag = td3(small(), 3, 2, 3);
-    let mut state = vec![0.1; 3];
-    run(&mut ag, &mut state, &mut (stream(3, "n"), stream(3, "r")), 20, &mut Vec::new());
-    let dir = tmpdir("model");
-    ag.save(&dir).unwrap();
-    let bytes = std::fs::read(dir.join(ddpg::WEIGHTS_FILE)).unwrap();
-    let st = safetensors::SafeTensors::deserialize(&bytes).unwrap();
-    let mut names: Vec<String> = st.names().into_iter().map(String::from).collect();
-    names.sort();
-    let mut want = Vec::new();
-    for net in ["actor", "critic1", "critic2"] {
-        for l in 0..3 {
-            want.push(format!("{net}.{l}.bias"));
-            want.push(format!("{net}.{l}.weight"));
-        }
-    }
-    want.sort();
-    assert_eq!(names, want);
-    assert_eq!(st.tensor("critic2.0.weight").unwrap().shape(), &[16, 5]);
-    let w = st.tensor("critic2.1.weight").unwrap();
-    let vals: Vec<f32> =
-        w.data().chunks_exact(4).map(|b| f32::from_le_bytes(b.try_into().unwrap())).collect();
-    let ours = &ag.critic(2).params()[ag.critic(2).weight_range(1)];
-    for o in 0..12 {
-        for i in 0..16 {
-            assert_eq!(vals[o * 16 + i], ours[o + i * 12], "row-major [out, in] in the file");
-        }
-    }
-    let meta: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.join(ddpg::METADATA_FILE)).unwrap()).unwrap();
-    assert_eq!(meta["format_version"], 1);
-    assert_eq!(meta["algorithm"], "td3");
-    assert_eq!(meta["critic"]["sizes"], serde_json::json!([5, 16, 12, 1]));
-    let mut fresh = td3(small(), 3, 2, 4);
-    fresh.load(&dir).unwrap();
-    let s = [0.3f32, 0.1, -0.5];
-    let mut rng = stream(0, "x");
-    assert_eq!(fresh.act(&s, Mode::Greedy, &mut rng).unwrap(), ag.act(&s, Mode::Greedy, &mut rng).unwrap());
-    for i in [1, 2] {
-        assert_eq!(fresh.critic(i), ag.critic(i));
-        assert_eq!(fresh.critic_target(i), ag.critic(i));
-    }
-    assert_eq!(fresh.actor_target(), ag.actor());
-    // A DDPG agent of the same shape refuses a TD3 model, and the other way round.
-    let mut d =
-        Ddpg::new(DdpgParams::default().hidden(vec![16, 12]).check().unwrap(), 3, 2, &mut stream(0, "i"))
-            .unwrap();
-    let e = d.load_model(&dir).unwrap_err().to_string();
-    assert!(e.contains("algorithm \"td3\""), "{e}");
-    let ddir = tmpdir("ddpg-model");
-    d.save_model(&ddir).unwrap();
-    let e = fresh.load_model(&ddir).unwrap_err().to_string();
-    assert!(e.contains("algorithm \"ddpg\""), "{e}");
-    std::fs::remove_dir_all(&ddir).unwrap();
-    let mut wide = td3(small().hidden(vec![16, 13]), 3, 2, 4);
-    assert!(wide.load(&dir).is_err());
-    std::fs::remove_dir_all(&dir).unwrap();
-}
-
-#[test]
-fn non_finite_critic_loss_stops_the_update_and_changes_nothing() {
-    let mut ag = td3(small().warmup_steps(0), 3, 2, 1);
-    let mut state = vec![0.1; 3];
-    run(&mut ag, &mut state, &mut (stream(1, "n"), stream(1, "r")), 8, &mut Vec::new());
-    // Critic 2's weights ±1e30: its output overflows to ±inf, critic 1 stays finite.
-    let dir = tmpdir("poison");
-    ag.save_model(&dir).unwrap();
-    let bytes = std::fs::read(dir.join(ddpg::WEIGHTS_FILE)).unwrap();
-    let st = safetensors::SafeTensors::deserialize(&bytes).unwrap();
-    let owned: Vec<(String, Vec<usize>, Vec<u8>)> = st
-        .tensors()
-        .into_iter()
-        .map(|(name, t)| {
-            let data = if name.starts_with("critic2") && name.ends_with("weight") {
-                t.data()
-                    .chunks_exact(4)
-                    .flat_map(|b| (f32::from_le_bytes(b.try_into().unwrap()).signum() * 1e30).to_le_bytes())
-                    .collect()
-            } else {
-                t.data().to_vec()
-            };
-            (name, t.shape().to_vec(), data)
-        })
-        .collect();
-    let views: Vec<_> = owned
-        .iter()
-        .map(|(n, s, d)| {
-            (n.clone(), safetensors::tensor::TensorView::new(safetensors::Dtype::F32, s.clone(), d).unwrap())
-        })
-        .collect();
-    std::fs::write(dir.join(ddpg::WEIGHTS_FILE), safetensors::serialize(views, None).unwrap()).unwrap();
-    ag.load_model(&dir).unwrap();
-    std::fs::remove_dir_all(&dir).unwrap();
-    let before = ag.clone();
-    let e = ag.update_step(&mut stream(1, "r")).unwrap_err();
-    // Critic 2's target value is not finite, so neither is the shared target y: critic 1's loss is
-    // the first one checked. (Update 0 ran at step 8.)
-    assert!(matches!(e, DdpgError::NonFiniteLoss { which: "q_loss", update: 1, .. }), "{e}");
-    for i in [1, 2] {
-        assert_eq!(bits(ag.critic(i).params()), bits(before.critic(i).params()));
-        assert_eq!(ag.critic_adam(i), before.critic_adam(i));
-    }
-    assert_eq!(ag.updates(), 1);
 }
 
 #[test]
