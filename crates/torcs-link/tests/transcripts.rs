@@ -3,8 +3,8 @@
 
 use torcs_link::number::format_g;
 use torcs_link::{
-    DEFAULT_ANGLES, ServerMessage, format_action, format_init, parse_action, parse_init,
-    parse_server_message, push_sensors,
+    DEFAULT_ANGLES, EpisodeEnd, EpisodeTracker, Outcome, ServerMessage, format_action, format_init,
+    parse_action, parse_init, parse_server_message, push_sensors,
 };
 
 /// One datagram of a transcript line `SECONDS DIR len=N nul=0|1 | PAYLOAD`.
@@ -175,4 +175,104 @@ fn special_messages_are_recognised() {
     assert_eq!(torcs_link::IDENTIFIED.len(), 17);
     assert_eq!(torcs_link::RESTART.len(), 14);
     assert!(parse_server_message(b"***bogus***\0").is_err());
+}
+
+/// Recorded with `examples/record.rs` from a real TORCS 1.3.7 + scr_server (port 3009):
+/// alpine-1, off the track after 343 steps, the server killed and relaunched, 100 more steps.
+const REAL_OFFTRACK: &str = include_str!("data/transcript-real-alpine-1-offtrack-relaunch.txt");
+/// The same recorder on ruudskogen, one lap to `***shutdown***` (steps 201–9061 elided).
+const REAL_RACE_END: &str = include_str!("data/transcript-real-ruudskogen-race-end.txt");
+
+/// The value of `(name v)` in a payload, read with plain string operations (not the crate's parser).
+fn field(payload: &[u8], name: &str) -> f32 {
+    let text = std::str::from_utf8(payload).unwrap();
+    let start = text.find(&format!("({name} ")).unwrap() + name.len() + 2;
+    text[start..].split(')').next().unwrap().parse().unwrap()
+}
+
+/// Episodes of a transcript: the sensor messages after each `***identified***`, up to the next
+/// handshake or special message, and the special message that ended it, if any.
+fn episodes(text: &str) -> Vec<(Vec<Datagram>, Option<ServerMessage>)> {
+    let mut out: Vec<(Vec<Datagram>, Option<ServerMessage>)> = Vec::new();
+    for d in read_transcript(text) {
+        if d.to_server {
+            continue;
+        }
+        match parse_server_message(&d.bytes).unwrap() {
+            ServerMessage::Identified => out.push((Vec::new(), None)),
+            ServerMessage::Sensors(_) => out.last_mut().unwrap().0.push(d),
+            special => out.last_mut().unwrap().1 = Some(special),
+        }
+    }
+    out
+}
+
+#[test]
+fn recorded_real_transcripts_parse_and_reformat_byte_for_byte() {
+    // Counts by `grep -c ' S>C '` / `grep -c ' C>S '` on the files.
+    assert_eq!(check_all("real-alpine-1", REAL_OFFTRACK, true), (447, 452));
+    assert_eq!(check_all("real-ruudskogen", REAL_RACE_END, true), (402, 404));
+}
+
+#[test]
+fn recorded_off_track_end_matches_the_episode_logic() {
+    let eps = episodes(REAL_OFFTRACK);
+    assert_eq!(eps.len(), 2, "the relaunch identifies a second time");
+    let (msgs, special) = &eps[0];
+    assert!(special.is_none());
+    // The first message after each identification is the same standing start (TORCS cannot be seeded).
+    assert_eq!(eps[0].0[0].bytes, eps[1].0[0].bytes);
+    // By hand from the text: the first step message with |trackPos| > 1, and no damage before it.
+    let first_off = msgs.iter().skip(1).position(|d| field(&d.bytes, "trackPos").abs() > 1.0).unwrap() + 1;
+    assert_eq!(first_off, 343);
+    assert!(msgs.iter().all(|d| field(&d.bytes, "damage") == 0.0));
+    let sensors = |d: &Datagram| match parse_server_message(&d.bytes).unwrap() {
+        ServerMessage::Sensors(s) => *s,
+        other => panic!("{other:?}"),
+    };
+    let mut tracker = EpisodeTracker::new(10_000, 2_000, 10.0);
+    tracker.start(&sensors(&msgs[0]));
+    for (k, d) in msgs.iter().enumerate().skip(1) {
+        let out = tracker.step(&sensors(d));
+        if k < first_off {
+            assert_eq!(out.end, None, "step {k}");
+            assert!(out.reward.is_finite());
+        } else {
+            assert_eq!(out, Outcome { reward: -1.0, end: Some(EpisodeEnd::OffTrack) }, "step {k}");
+            break;
+        }
+    }
+    assert_eq!(msgs.len(), first_off + 1, "the recorder stopped at the end");
+    // After the relaunch: 100 steps, the standing start again.
+    assert_eq!(eps[1].0.len(), 101);
+}
+
+#[test]
+fn recorded_handshakes_resend_every_50_ms_and_the_race_ends_with_shutdown() {
+    for text in [REAL_OFFTRACK, REAL_RACE_END] {
+        let all = read_transcript(text);
+        let secs = |d: &Datagram| -> f64 {
+            text.lines().nth(d.line - 1).unwrap().split(' ').next().unwrap().parse().unwrap()
+        };
+        // Consecutive SCR(init) without an answer in between are at least 50 ms apart.
+        let mut last_init: Option<f64> = None;
+        for d in &all {
+            if d.to_server && d.bytes.starts_with(b"SCR(init") {
+                if let Some(t) = last_init {
+                    assert!(secs(d) - t >= 0.049, "line {}: {} s after the previous", d.line, secs(d) - t);
+                }
+                last_init = Some(secs(d));
+            } else if !d.to_server {
+                last_init = None;
+            }
+        }
+    }
+    let eps = episodes(REAL_RACE_END);
+    assert_eq!(eps.len(), 1);
+    assert_eq!(eps[0].1, Some(ServerMessage::Shutdown));
+    let last = eps[0].0.last().unwrap();
+    // The lap was completed: lastLapTime is set in the last messages (191.56 s by the recorder's NOTE).
+    assert_eq!(field(&last.bytes, "lastLapTime"), 191.56);
+    // The start, steps 1–200, steps 9062–9260; step 9261 was answered with ***shutdown***.
+    assert_eq!(eps[0].0.len(), 1 + 200 + 199);
 }
