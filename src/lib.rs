@@ -2,9 +2,11 @@
 //!
 //! This facade re-exports every crate of the workspace.
 
+pub use assets;
 pub use curiosity;
 pub use ddpg;
 pub use fuzzy_art;
+pub use report;
 pub use rl_core;
 pub use runner;
 pub use sim2d;
