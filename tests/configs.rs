@@ -2,8 +2,21 @@
 
 use std::path::Path;
 
-use runner::build::Built;
-use runner::{Overrides, config};
+use runner::envs::torcs::TorcsSection;
+use runner::{Overrides, Registry, ValidExperiment, config};
+
+fn load(path: &Path) -> ValidExperiment {
+    config::load(path, &Overrides::default(), &Registry::default()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The DDPG parameters of the experiment's `[agent]` (resolved: every default filled in).
+fn ddpg(v: &ValidExperiment) -> ddpg::DdpgParams {
+    v.resolved().agent["ddpg"].clone().try_into().unwrap()
+}
+
+fn torcs(v: &ValidExperiment) -> TorcsSection {
+    v.experiment().env_section("torcs").unwrap().expect("a torcs experiment")
+}
 
 #[test]
 fn every_config_parses_and_checks() {
@@ -14,18 +27,17 @@ fn every_config_parses_and_checks() {
         if path.extension().and_then(|e| e.to_str()) != Some("toml") {
             continue;
         }
-        let exp = config::load(&path, &Overrides::default()).unwrap_or_else(|e| panic!("{e}"));
-        Built::new(&exp).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-        assert!(!exp.arms.is_empty());
+        assert!(!load(&path).experiment().arms.is_empty());
         n += 1;
     }
-    assert!(n >= 5, "configs/ should hold paper-2d, quick-2d, ablation-vigilance, torcs-sim, torcs-alpine");
+    assert!(n >= 7, "configs/ should hold paper-2d, quick-2d, ablation-vigilance, ablation-agents, torcs-*");
 }
 
 #[test]
 fn paper_2d_is_the_paper_experiment() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/paper-2d.toml");
-    let exp = config::load(&path, &Overrides::default()).unwrap();
+    let v = load(&path);
+    let exp = v.experiment();
     assert_eq!(exp.name, "paper-2d");
     assert_eq!(exp.seeds, (0..10).collect::<Vec<u64>>());
     assert_eq!(exp.train.steps, 200_000);
@@ -38,7 +50,8 @@ fn paper_2d_is_the_paper_experiment() {
 #[test]
 fn ablation_has_both_arms_at_every_vigilance() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/ablation-vigilance.toml");
-    let exp = config::load(&path, &Overrides::default()).unwrap();
+    let v = load(&path);
+    let exp = v.experiment();
     for rho in [0.5f32, 0.7, 0.8, 0.9, 0.95] {
         for curious in [false, true] {
             assert!(
@@ -56,18 +69,19 @@ fn ablation_has_both_arms_at_every_vigilance() {
 #[test]
 fn torcs_configs_are_the_paper_set_up() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs");
-    let sim = config::load(&root.join("torcs-sim.toml"), &Overrides::default()).unwrap();
-    let runner::EnvConfig::Torcs(t) = &sim.env else { panic!("torcs-sim is not a torcs experiment") };
+    let sim = load(&root.join("torcs-sim.toml"));
+    let t = torcs(&sim);
     let s = t.train.simulator.as_ref().expect("the loopback simulator");
     assert_eq!((s.track.name(), t.test_track.map(|t| t.name())), ("alpine-like", Some("ruudskogen-like")));
     assert_eq!(format!("{:?}", s.mode), "Lockstep");
-    assert_eq!((sim.seeds.len(), sim.agent.hidden.as_slice(), sim.arms.len()), (5, &[64, 64][..], 3));
-    let real = config::load(&root.join("torcs-alpine.toml"), &Overrides::default()).unwrap();
-    let runner::EnvConfig::Torcs(t) = &real.env else { panic!("torcs-alpine is not a torcs experiment") };
+    let (e, hidden) = (sim.experiment(), ddpg(&sim).hidden);
+    assert_eq!((e.seeds.len(), hidden.as_slice(), e.arms.len()), (5, &[64, 64][..], 3));
+    let real_valid = load(&root.join("torcs-alpine.toml"));
+    let (real, t) = (real_valid.experiment(), &torcs(&real_valid));
     assert!(t.train.simulator.is_none() && t.test_track.is_none());
     assert_eq!(format!("{:?}", t.train.reset), "Relaunch");
     assert_eq!(t.train.port, 3001);
-    let args = |c: &runner::build::TorcsSection, test: bool| {
+    let args = |c: &TorcsSection, test: bool| {
         let cfg = if test { t.test.as_ref().unwrap() } else { &c.train };
         cfg.launch.as_ref().unwrap().args.clone()
     };
@@ -75,24 +89,44 @@ fn torcs_configs_are_the_paper_set_up() {
     // server waits for every answer.
     assert_eq!(args(t, false), ["-r", "torcs/race-alpine-1.xml", "-t", "100000000"]);
     assert_eq!(args(t, true), ["-r", "torcs/race-ruudskogen.xml", "-t", "100000000"]);
-    let mut with_prefix = (**t).clone();
+    let mut with_prefix = t.clone();
     with_prefix.prefix = Some("/opt/torcs".into());
     let resolved = with_prefix.resolved(&real.base_dir).unwrap_or_else(|e| panic!("{e}"));
     let race = resolved.train.launch.as_ref().unwrap().args[1].clone();
     assert!(Path::new(&race).is_absolute() && Path::new(&race).exists(), "{race}");
     assert_eq!((real.train.steps, real.eval.every), (2_100_000, 30_000));
     // torcs-real: the same set-up at [64, 64], with the seeded test-row perturbation.
-    let small = config::load(&root.join("torcs-real.toml"), &Overrides::default()).unwrap();
-    let runner::EnvConfig::Torcs(s) = &small.env else { panic!("torcs-real is not a torcs experiment") };
-    assert_eq!((small.agent.hidden.as_slice(), small.seeds.len(), small.arms.len()), (&[64, 64][..], 5, 3));
+    let small_valid = load(&root.join("torcs-real.toml"));
+    let (small, s) = (small_valid.experiment(), torcs(&small_valid));
+    let hidden = ddpg(&small_valid).hidden;
+    assert_eq!((hidden.as_slice(), small.seeds.len(), small.arms.len()), (&[64, 64][..], 5, 3));
     assert_eq!(s.train.launch.as_ref().unwrap().program, Path::new("${prefix}/bin/torcs"));
     assert!(s.test.as_ref().unwrap().perturb_steps > 0);
-    assert_eq!(real.agent.hidden, [300, 600]);
+    assert_eq!(ddpg(&real_valid).hidden, [300, 600]);
     let names: Vec<&str> = real.arms.iter().map(|a| a.name.as_str()).collect();
     assert_eq!(names, ["DDPG", "FARTDDPG", "curiosity-FARTDDPG"]);
-    // Built::new contacts nothing for a real server: it checks anywhere, TORCS or not.
-    let built = Built::new(&real).unwrap();
-    use runner::Factory as _;
-    assert_eq!(built.layouts()[9], "race-ruudskogen:10");
-    assert!(built.shares_server());
+    // Checking contacts nothing for a real server: it checks anywhere, TORCS or not.
+    assert_eq!(real_valid.envs().layouts()[9], "race-ruudskogen:10");
+    assert!(real_valid.envs().shares_server());
+}
+
+#[test]
+fn ablation_agents_pairs_ddpg_and_td3_with_and_without_fuzzy_art() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/ablation-agents.toml");
+    let v = load(&path);
+    let (exp, paper) =
+        (v.experiment(), load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/paper-2d.toml")));
+    let p = paper.experiment();
+    assert_eq!((&exp.env, &exp.train, &exp.eval), (&p.env, &p.train, &p.eval), "paper-2d's world and budget");
+    assert_eq!(exp.seeds.len(), 10);
+    let names: Vec<&str> = exp.arms.iter().map(|a| a.name.as_str()).collect();
+    assert_eq!(names, ["DDPG", "FARTDDPG", "TD3", "FARTTD3"]);
+    let shared = ddpg(&paper);
+    assert_eq!(ddpg(&v), shared);
+    for arm in &v.resolved().arms[2..] {
+        let td3: ddpg::Td3Params = arm.agent.as_ref().unwrap()["td3"].clone().try_into().unwrap();
+        assert_eq!(td3.shared(), shared, "{}: DDPG's settings where they map", arm.name);
+        assert_eq!((td3.policy_delay, td3.target_noise, td3.target_noise_clip), (2, 0.2, 0.5));
+    }
+    assert!(v.resolved().arms[..2].iter().all(|a| a.agent.is_none()), "DDPG arms use [agent]");
 }

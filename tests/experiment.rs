@@ -3,17 +3,16 @@
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
-use runner::build::Built;
 use runner::metrics::{GENERALIZATION_HEADER, METRICS_HEADER};
-use runner::{Experiment, Overrides, RunOptions, RunStatus, config, run_experiment, write_report};
+use runner::{Experiment, Overrides, Registry, RunOptions, RunStatus, config, run_experiment, write_report};
 
-use crate::{run, run_dirs, tmp, without_wall};
+use crate::{run, run_dirs, tmp, valid, without_wall};
 
 /// quick-2d, made smaller still: 2 seeds × 600 steps, records every 200 steps.
 fn quick(out: &Path) -> Experiment {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/quick-2d.toml");
-    let mut exp =
-        config::load(&path, &Overrides { seeds: Some(2), steps: Some(600), out: Some(out.into()) }).unwrap();
+    let o = Overrides { seeds: Some(2), steps: Some(600), out: Some(out.into()) };
+    let mut exp = config::load(&path, &o, &Registry::default()).unwrap().experiment().clone();
     exp.eval.every = 200;
     exp.eval.episodes = 2;
     exp.eval.generalization_episodes = 1;
@@ -25,8 +24,7 @@ fn quick_2d_end_to_end() {
     let out = tmp("e2e-quick");
     let exp = quick(&out);
     assert!(run(&exp, false, None).iter().all(|s| *s == RunStatus::Finished));
-    let built = Built::new(&exp).unwrap();
-    let (report, files) = write_report(&exp, &built).unwrap();
+    let (report, files) = write_report(&valid(&exp)).unwrap();
     for f in &files {
         assert!(std::fs::metadata(f).unwrap().len() > 0, "{}", f.display());
     }
@@ -106,10 +104,9 @@ fn kill_and_resume_equals_uninterrupted() {
     run(&whole, false, None);
     // Stop at step 333 (mid-episode, between records), then again at 450, then finish.
     assert!(run(&part, false, Some(333)).iter().all(|s| *s == RunStatus::Interrupted));
-    let built = Built::new(&part).unwrap();
     let stop = AtomicBool::new(false);
     let no_resume = RunOptions { jobs: 1, resume: false, stop: &stop, stop_at: None, progress: false };
-    let err = run_experiment(&part, &built, &no_resume).unwrap_err().to_string();
+    let err = run_experiment(&valid(&part), &no_resume).unwrap_err().to_string();
     assert!(err.contains("--resume"), "{err}");
     assert!(run(&part, true, Some(450)).iter().all(|s| *s == RunStatus::Interrupted));
     assert!(run(&part, true, None).iter().all(|s| *s == RunStatus::Finished));
@@ -128,15 +125,16 @@ fn kill_and_resume_equals_uninterrupted() {
 fn ablation_without_ddpg_arm_compares_pairwise() {
     let out = tmp("e2e-ablation");
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/ablation-vigilance.toml");
-    let mut exp =
-        config::load(&path, &Overrides { seeds: Some(2), steps: Some(200), out: Some(out.clone()) }).unwrap();
+    let o = Overrides { seeds: Some(2), steps: Some(200), out: Some(out.clone()) };
+    let mut exp = config::load(&path, &o, &Registry::default()).unwrap().experiment().clone();
     exp.arms.truncate(4); // rho 0.5 and 0.7, with and without curiosity
     exp.eval.episodes = 1;
     exp.eval.generalization_episodes = 1;
-    exp.agent.warmup_steps = 50;
-    exp.agent.replay_capacity = 200;
+    // The flat [agent] table of ablation-vigilance is DDPG's.
+    exp.agent.insert("warmup_steps".into(), 50.into());
+    exp.agent.insert("replay_capacity".into(), 200.into());
     run(&exp, false, None);
-    let (report, _) = write_report(&exp, &Built::new(&exp).unwrap()).unwrap();
+    let (report, _) = write_report(&valid(&exp)).unwrap();
     assert_eq!(report.reference, None);
     // 4 arms → 6 pairs × (final, best).
     assert_eq!(report.comparisons.len(), 12);

@@ -7,8 +7,7 @@ mod torcs;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
-use runner::build::Built;
-use runner::{Experiment, RunOptions, RunStatus, run_experiment};
+use runner::{Experiment, Registry, RunOptions, RunStatus, ValidExperiment, run_experiment};
 
 /// A fresh scratch directory for one test.
 fn tmp(name: &str) -> PathBuf {
@@ -17,12 +16,16 @@ fn tmp(name: &str) -> PathBuf {
     d
 }
 
+/// `exp` checked against the built-in registry.
+fn valid(exp: &Experiment) -> ValidExperiment {
+    exp.check(&Registry::default()).unwrap_or_else(|e| panic!("{e}"))
+}
+
 /// Runs every arm × seed of `exp` on 2 threads and returns each run's status.
 fn run(exp: &Experiment, resume: bool, stop_at: Option<u64>) -> Vec<RunStatus> {
-    let built = Built::new(exp).unwrap();
     let stop = AtomicBool::new(false);
     let opts = RunOptions { jobs: 2, resume, stop: &stop, stop_at, progress: false };
-    run_experiment(exp, &built, &opts).unwrap().runs.into_iter().map(|(_, s)| s).collect()
+    run_experiment(&valid(exp), &opts).unwrap().runs.into_iter().map(|(_, s)| s).collect()
 }
 
 /// metrics.csv without its wall_seconds column.

@@ -3,27 +3,35 @@
 
 use std::path::Path;
 
-use runner::build::Built;
+use runner::envs::torcs::TorcsSection;
 use runner::metrics::{GENERALIZATION_HEADER, METRICS_HEADER};
-use runner::{EnvConfig, Experiment, Overrides, RunStatus, config, write_report};
+use runner::{Experiment, Overrides, Registry, RunStatus, config, write_report};
 
-use crate::{run, run_dirs, tmp, without_wall};
+use crate::{run, run_dirs, tmp, valid, without_wall};
+
+/// Changes the `[env.torcs]` section of `exp`.
+fn edit_torcs(exp: &mut Experiment, f: impl FnOnce(&mut TorcsSection)) {
+    let mut t: TorcsSection = exp.env_section("torcs").unwrap().expect("a torcs experiment");
+    f(&mut t);
+    exp.set_env("torcs", &t).unwrap();
+}
 
 /// configs/torcs-sim.toml made tiny: 1 seed × 400 steps, records every 200, 100-step episodes,
 /// 3 test rows.
 fn tiny(out: &Path) -> Experiment {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/torcs-sim.toml");
-    let mut exp =
-        config::load(&path, &Overrides { seeds: Some(1), steps: Some(400), out: Some(out.into()) }).unwrap();
+    let o = Overrides { seeds: Some(1), steps: Some(400), out: Some(out.into()) };
+    let mut exp = config::load(&path, &o, &Registry::default()).unwrap().experiment().clone();
     exp.eval.every = 200;
     exp.eval.episodes = 2;
     exp.eval.generalization_episodes = 1;
-    exp.agent.warmup_steps = 100;
-    exp.agent.replay_capacity = 1000;
-    let EnvConfig::Torcs(t) = &mut exp.env else { panic!("torcs-sim is a torcs experiment") };
-    t.train.max_steps = 100;
-    t.train.stuck_steps = 50;
-    t.test_runs = 3;
+    exp.agent.insert("warmup_steps".into(), 100.into());
+    exp.agent.insert("replay_capacity".into(), 1000.into());
+    edit_torcs(&mut exp, |t| {
+        t.train.max_steps = 100;
+        t.train.stuck_steps = 50;
+        t.test_runs = 3;
+    });
     exp
 }
 
@@ -43,7 +51,7 @@ fn torcs_sim_end_to_end() {
     let out = tmp("torcs-e2e");
     let exp = tiny(&out);
     assert!(run(&exp, false, None).iter().all(|s| *s == RunStatus::Finished));
-    let (report, files) = write_report(&exp, &Built::new(&exp).unwrap()).unwrap();
+    let (report, files) = write_report(&valid(&exp)).unwrap();
     for f in &files {
         assert!(std::fs::metadata(f).unwrap().len() > 0, "{}", f.display());
     }
@@ -128,27 +136,28 @@ fn launcher(dir: &Path) -> std::path::PathBuf {
 fn launched(out: &Path, base_port: u16, silent_after: Option<u64>) -> Experiment {
     let mut exp = tiny(out);
     let script = launcher(&out.join("bin"));
-    let EnvConfig::Torcs(t) = &mut exp.env else { unreachable!() };
-    let mut args = vec!["--port".to_string(), "${port}".into(), "--on-meta".into(), "exit".into()];
-    if let Some(n) = silent_after {
-        args.extend(["--silent-after-steps".into(), n.to_string()]);
-    }
-    let launch: torcs_link::LaunchConfig = toml::from_str(&format!(
-        "program = {:?}\nargs = [{}]\n",
-        script.display().to_string(),
-        args.iter().map(|a| format!("{a:?}")).collect::<Vec<_>>().join(", ")
-    ))
-    .unwrap();
-    t.train.simulator = None;
-    t.train.launch = Some(launch);
-    t.train.port = base_port;
-    t.train.reset = torcs_link::Reset::Relaunch;
-    t.train.identify_resend_ms = 50;
-    t.train.step_timeout_ms = 300;
-    let mut test = t.train.clone();
-    test.launch.as_mut().unwrap().args.extend(["--track".into(), "ruudskogen-like".into()]);
-    t.test_track = None;
-    t.test = Some(test);
+    edit_torcs(&mut exp, |t| {
+        let mut args = vec!["--port".to_string(), "${port}".into(), "--on-meta".into(), "exit".into()];
+        if let Some(n) = silent_after {
+            args.extend(["--silent-after-steps".into(), n.to_string()]);
+        }
+        let launch: torcs_link::LaunchConfig = toml::from_str(&format!(
+            "program = {:?}\nargs = [{}]\n",
+            script.display().to_string(),
+            args.iter().map(|a| format!("{a:?}")).collect::<Vec<_>>().join(", ")
+        ))
+        .unwrap();
+        t.train.simulator = None;
+        t.train.launch = Some(launch);
+        t.train.port = base_port;
+        t.train.reset = torcs_link::Reset::Relaunch;
+        t.train.identify_resend_ms = 50;
+        t.train.step_timeout_ms = 300;
+        let mut test = t.train.clone();
+        test.launch.as_mut().unwrap().args.extend(["--track".into(), "ruudskogen-like".into()]);
+        t.test_track = None;
+        t.test = Some(test);
+    });
     exp
 }
 

@@ -1,7 +1,8 @@
 //! Whole-run checkpoints: written atomically at every record and on a stop request.
 //!
-//! Layout (`checkpoint.bin`): header `ARTPRUN\0` v3 (v3: records carry server_restarts), then a postcard [`Meta`] (plan, counters, records,
-//! best, streams), the current state vector, then each component's `Persist` state: agent (with its
+//! Layout (`checkpoint.bin`): header `ARTPRUN\0` v4 (v3: records carry server_restarts; v4: the
+//! agent's extra losses), then a postcard [`Meta`] (plan, counters, records, extra losses, best,
+//! streams), the current state vector, then each component's `Persist` state: agent (with its
 //! replay buffer), clusterer, shaper, environment (if resumable mid-episode).
 
 use std::io::{Read, Write};
@@ -11,11 +12,12 @@ use rl_core::{PersistError, Real};
 use serde::{Deserialize, Serialize};
 
 use crate::metrics::MetricsRow;
-use crate::train::{Best, Counters, Run, RunPlan, Streams};
+use crate::record::{Best, LossRow};
+use crate::train::{Counters, Run, RunPlan, Streams};
 use crate::{Factory, RunnerError};
 
 const TAG: &[u8; 8] = b"ARTPRUN\0";
-const VERSION: u32 = 3;
+const VERSION: u32 = 4;
 /// File name of a run's checkpoint.
 pub const CHECKPOINT: &str = "checkpoint.bin";
 
@@ -24,6 +26,7 @@ struct Meta {
     plan: RunPlan,
     counters: Counters,
     rows: Vec<MetricsRow>,
+    losses: Vec<LossRow>,
     best: Option<Best>,
     streams: Streams,
     has_clusterer: bool,
@@ -54,6 +57,7 @@ impl Run {
             plan: self.plan.clone(),
             counters,
             rows: self.rows.clone(),
+            losses: self.losses.clone(),
             best: self.best,
             streams: self.rng.clone(),
             has_clusterer: self.clusterer.is_some(),
@@ -128,10 +132,11 @@ impl Run {
         }
         run.c = meta.counters;
         run.rows = meta.rows;
+        run.losses = meta.losses;
         run.best = meta.best;
         run.rng = meta.streams;
         // metrics.csv may hold rows written after this checkpoint: rewrite it from the checkpoint.
-        crate::metrics::write_metrics(&run.plan.dir.join("metrics.csv"), &run.rows)?;
+        run.write_records()?;
         Ok(run)
     }
 }

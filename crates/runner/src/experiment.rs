@@ -7,10 +7,11 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use serde::{Deserialize, Serialize};
 
 use crate::checkpoint::CHECKPOINT;
-use crate::metrics::{self, EpisodeRow, Model};
+use crate::metrics;
 use crate::progress::Progress;
-use crate::train::{Best, Outcome, Run, RunPlan, greedy_episode, load_model};
-use crate::{Experiment, Factory, RunnerError};
+use crate::record::Best;
+use crate::train::{Outcome, Run, RunPlan};
+use crate::{Experiment, RunnerError, ValidExperiment};
 
 /// Options of [`run_experiment`].
 #[derive(Debug)]
@@ -97,13 +98,13 @@ pub fn plans(exp: &Experiment) -> Vec<RunPlan> {
     out
 }
 
-/// The description of a run written beside its results (`run.json`): the plan and the arm's and
-/// experiment's configuration, so `eval` and `render` can rebuild it.
+/// The description of a run written beside its results (`run.json`): the plan and the resolved
+/// experiment, so `eval` and `render` can rebuild it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunInfo {
     /// The plan.
     pub plan: RunPlan,
-    /// The experiment (after overrides).
+    /// The experiment (after overrides, with every default filled in).
     pub experiment: Experiment,
 }
 
@@ -142,9 +143,8 @@ pub fn read_result(dir: &Path) -> Result<Option<RunResult>, RunnerError> {
 /// # Errors
 /// A component failure, I/O, or a directory of another configuration.
 pub fn execute_run(
-    exp: &Experiment,
+    valid: &ValidExperiment,
     plan: RunPlan,
-    factory: &dyn Factory,
     opts: &RunOptions<'_>,
     progress: &dyn Fn(u64),
 ) -> Result<RunStatus, RunnerError> {
@@ -169,17 +169,17 @@ pub fn execute_run(
                     .into(),
             });
         }
-        Run::resume(plan.clone(), factory)?
+        Run::resume(plan.clone(), valid)?
     } else {
         std::fs::create_dir_all(&dir).map_err(|e| RunnerError::io(&dir, e))?;
-        Run::new(plan.clone(), factory)?
+        Run::new(plan.clone(), valid)?
     };
-    write_json(&dir.join("run.json"), &RunInfo { plan: plan.clone(), experiment: exp.clone() })?;
+    write_json(&dir.join("run.json"), &RunInfo { plan: plan.clone(), experiment: valid.resolved().clone() })?;
     if run.train(opts.stop, opts.stop_at, progress)? == Outcome::Interrupted {
         return Ok(RunStatus::Interrupted);
     }
     run.save_model(&dir.join("final"))?;
-    let rows = generalize(&mut run, factory)?;
+    let rows = run.generalize(valid)?;
     metrics::write_generalization(&dir.join("generalization.csv"), &rows)?;
     let last = run.rows().last().cloned();
     write_json(
@@ -196,72 +196,23 @@ pub fn execute_run(
     Ok(RunStatus::Finished)
 }
 
-/// The generalization test: the final and the best model on every layout of the family.
-///
-/// # Errors
-/// Component failures.
-pub fn generalize(run: &mut Run, factory: &dyn Factory) -> Result<Vec<EpisodeRow>, RunnerError> {
-    let plan = run.plan().clone();
-    let spec = run.env.spec().clone();
-    let mut rows = Vec::new();
-    let (mut best_agent, mut best_clusterer) =
-        load_model(factory, plan.arm, plan.seed, &plan.dir.join("best"), &spec)?;
-    for model in [Model::Final, Model::Best] {
-        for layout in factory.layouts() {
-            let mut env = factory.layout_env(&layout)?;
-            for k in 0..plan.generalization_episodes {
-                let ctx = format!("{}: generalization ({} model, {layout})", plan.label(), model.as_str());
-                let seed = plan.eval_seed + u64::from(k);
-                let o = match model {
-                    Model::Final => greedy_episode(
-                        env.as_mut(),
-                        run.agent.as_mut(),
-                        run.clusterer.as_deref_mut(),
-                        seed,
-                        &ctx,
-                    )?,
-                    Model::Best => greedy_episode(
-                        env.as_mut(),
-                        best_agent.as_mut(),
-                        best_clusterer.as_deref_mut(),
-                        seed,
-                        &ctx,
-                    )?,
-                };
-                rows.push(EpisodeRow {
-                    model,
-                    layout: layout.clone(),
-                    episode: k,
-                    reward: o.reward,
-                    steps: o.steps,
-                    collided: o.collided,
-                    path_length: None,
-                    max_distance: None,
-                    cells_visited: None,
-                });
-            }
-        }
-    }
-    Ok(rows)
-}
-
-/// Runs every (arm × seed) of `exp` on `opts.jobs` threads. The report is written separately
-/// ([`crate::write_report`]) once no run is interrupted.
+/// Runs every (arm × seed) of the experiment on `opts.jobs` threads. The report is written
+/// separately ([`crate::write_report`]) once no run is interrupted.
 ///
 /// # Errors
 /// The first run error (after every other run has finished or stopped).
 pub fn run_experiment(
-    exp: &Experiment,
-    factory: &dyn Factory,
+    valid: &ValidExperiment,
     opts: &RunOptions<'_>,
 ) -> Result<ExperimentOutcome, RunnerError> {
+    let exp = valid.experiment();
     let dir = exp.dir();
     std::fs::create_dir_all(&dir).map_err(|e| RunnerError::io(&dir, e))?;
-    let text = toml::to_string(exp)
+    let text = toml::to_string(valid.resolved())
         .map_err(|e| RunnerError::Results { path: dir.join("experiment.toml"), message: e.to_string() })?;
     rl_core::io::write_atomic(&dir.join("experiment.toml"), text.as_bytes())
         .map_err(|e| RunnerError::io(dir.join("experiment.toml"), e))?;
-    crate::spec::write_spec(exp, factory, &dir)?;
+    crate::spec::report_spec(valid)?.write(&dir)?;
     let all = plans(exp);
     if !opts.resume {
         let unfinished: Vec<String> = all
@@ -298,7 +249,7 @@ pub fn run_experiment(
                     let plan = all[i].clone();
                     let bar = bars.start(&plan.label(), plan.steps);
                     let (label, run_dir, steps) = (plan.label(), plan.dir.clone(), plan.steps);
-                    let r = execute_run(exp, plan, factory, opts, &|step| bar.set(step));
+                    let r = execute_run(valid, plan, opts, &|step| bar.set(step));
                     if let Ok(RunStatus::Finished) = &r
                         && let Ok(Some(res)) = read_result(&run_dir)
                     {

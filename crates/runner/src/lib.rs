@@ -1,31 +1,34 @@
 #![doc = include_str!("../README.md")]
 #![allow(clippy::print_stdout)]
 
-pub mod build;
+mod check;
 mod checkpoint;
 pub mod config;
+pub mod envs;
 mod error;
+pub mod evaluate;
 pub mod experiment;
 mod factory;
 mod job;
 mod locate;
 mod progress;
+pub mod record;
+mod registry;
 pub mod spec;
 pub mod train;
 
 /// The per-run result files `metrics.csv` and `generalization.csv` (the `report` crate's formats).
 pub use report::files as metrics;
 
+pub use check::ValidExperiment;
 pub use checkpoint::CHECKPOINT;
 pub use config::{
-    ArmConfig, ArmKind, ClustererConfig, EnvConfig, EvalConfig, Experiment, Overrides, TrainConfig,
+    ArmConfig, ArmKind, ClustererConfig, EvalConfig, Experiment, Overrides, ReportConfig, TrainConfig,
 };
-pub use error::{ConfigError, RunnerError};
+pub use error::{BuildError, ConfigError, FieldError, RunnerError};
 pub use experiment::{ExperimentOutcome, RunOptions, RunStatus, run_experiment};
-pub use factory::Factory;
+pub use factory::{EnvContext, EnvFactory, EnvFacts, Factory, NamedEnvs};
+pub use registry::{AgentBuilder, Registry};
 pub use report::Report;
 pub use spec::write_report;
 pub use train::{Outcome, Run, RunPlan};
-
-#[cfg(test)]
-mod tests;

@@ -160,7 +160,7 @@ fn walk_value(v: &DeValue<'_>, offset: usize, path: &mut Vec<Seg>) {
 /// The span of the key at `path` (of the array element for a trailing index); `None` if absent.
 pub(crate) fn span_of(text: &str, path: &[Seg]) -> Option<Range<usize>> {
     let doc = DeTable::parse(text).ok()?;
-    let mut table: &DeTable<'_> = doc.get_ref();
+    let table: &DeTable<'_> = doc.get_ref();
     let mut span = None;
     let mut value: Option<&DeValue<'_>> = None;
     for seg in path {
@@ -173,7 +173,6 @@ pub(crate) fn span_of(text: &str, path: &[Seg]) -> Option<Range<usize>> {
                 };
                 let Some((key, v)) = t.iter().find(|(key, _)| key.get_ref() == k) else { return span };
                 span = Some(key.span());
-                table = t;
                 value = Some(v.get_ref());
             }
             Seg::Index(i) => {
@@ -184,42 +183,5 @@ pub(crate) fn span_of(text: &str, path: &[Seg]) -> Option<Range<usize>> {
             }
         }
     }
-    let _ = table;
     span
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    const DOC: &str = "name = \"x\"\n[train]\nsteps = 5\n\n[[arms]]\nname = \"a\"\n[[arms]]\nname = \"b\"\n\
-                       clusterer = { fuzzy_art = { vigilance = 0.9 } }\n";
-
-    #[test]
-    fn line_and_column() {
-        assert_eq!(line_col(DOC, 0), (1, 1));
-        assert_eq!(line_col(DOC, DOC.find("steps").unwrap()), (3, 1));
-        assert_eq!(line_col(DOC, DOC.find("5").unwrap()), (3, 9));
-    }
-
-    #[test]
-    fn paths_from_offsets() {
-        let at = |s: &str| dotted(&path_at(DOC, DOC.find(s).unwrap()));
-        assert_eq!(at("steps"), "train.steps");
-        assert_eq!(at("5"), "train.steps");
-        assert_eq!(at("\"b\""), "arms[1].name");
-        assert_eq!(at("\"a\""), "arms[0].name");
-        assert_eq!(at("0.9"), "arms[1].clusterer.fuzzy_art.vigilance");
-        assert_eq!(at("name = \"x\""), "name");
-    }
-
-    #[test]
-    fn offsets_from_paths() {
-        let line = |p: &str| span_of(DOC, &parse_path(p)).map(|s| line_col(DOC, s.start).0);
-        assert_eq!(line("train.steps"), Some(3));
-        assert_eq!(line("arms[1].clusterer.fuzzy_art.vigilance"), Some(9));
-        assert_eq!(line("arms[1]"), Some(7));
-        assert_eq!(line("eval.every"), None);
-        assert_eq!(dotted(&parse_path("arms[1].clusterer.fuzzy_art")), "arms[1].clusterer.fuzzy_art");
-    }
 }

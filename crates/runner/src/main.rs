@@ -6,9 +6,8 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Parser, Subcommand, ValueEnum};
-use runner::build::{self, Built};
 use runner::metrics::Model;
-use runner::{Overrides, RunOptions, RunStatus, config};
+use runner::{Overrides, Registry, RunOptions, RunStatus, config};
 
 /// `println!` that ignores a closed stdout (e.g. `artpilot run … | head`) instead of panicking.
 macro_rules! outln {
@@ -172,7 +171,8 @@ fn check_flags(config: &std::path::Path, seeds: Option<usize>, steps: Option<u64
         anyhow::bail!("--steps 0: must be at least 1");
     }
     if let Some(n) = seeds {
-        let all = config::load(config, &Overrides::default())?;
+        let valid = config::load(config, &Overrides::default(), &Registry::default())?;
+        let all = valid.experiment();
         if n > all.seeds.len() {
             anyhow::bail!(
                 "--seeds {n}: {} lists only {} seed(s) ({:?}); use --seeds {} or fewer",
@@ -206,9 +206,9 @@ fn main() -> ExitCode {
 fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Check { config, runnable } => {
-            let exp = config::load(&config, &Overrides::default())?;
-            Built::new(&exp)?;
-            let problems = exp.not_runnable();
+            let valid = config::load(&config, &Overrides::default(), &Registry::default())?;
+            let exp = valid.experiment();
+            let problems = valid.envs().not_runnable();
             for p in &problems {
                 outln!("{}: {p}", config.display());
             }
@@ -235,7 +235,8 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Run { config, out, jobs, seeds, steps, resume, quiet, stop_at_step } => {
             check_flags(&config, seeds, steps)?;
             let out_flag = out.clone();
-            let exp = config::load(&config, &Overrides { seeds, steps, out })?;
+            let valid = config::load(&config, &Overrides { seeds, steps, out }, &Registry::default())?;
+            let exp = valid.experiment();
             let inv = Invocation { seeds, steps };
             let inv_path = exp.dir().join("invocation.json");
             if resume && let Ok(text) = std::fs::read_to_string(&inv_path) {
@@ -249,7 +250,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                     );
                 }
             }
-            let problems = exp.not_runnable();
+            let problems = valid.envs().not_runnable();
             if !problems.is_empty() {
                 for p in &problems {
                     eprintln!("{}: {p}", config.display());
@@ -260,7 +261,6 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 );
                 return Ok(ExitCode::from(2));
             }
-            let built = Built::new(&exp)?;
             ctrlc::set_handler(|| {
                 if STOP.swap(true, Ordering::SeqCst) {
                     std::process::exit(130);
@@ -282,7 +282,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             rl_core::io::write_atomic(&inv_path, text.as_bytes())?;
             let started = std::time::Instant::now();
             let opts = RunOptions { jobs, resume, stop: &STOP, stop_at: stop_at_step, progress: !quiet };
-            let outcome = runner::run_experiment(&exp, &built, &opts)?;
+            let outcome = runner::run_experiment(&valid, &opts)?;
             outln!(
                 "runs: {} trained, {} skipped (already finished), {} interrupted, {} not started in {:.1} s",
                 outcome.count(RunStatus::Finished),
@@ -299,20 +299,29 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 );
                 return Ok(ExitCode::from(130));
             }
-            let (r, files) = runner::write_report(&exp, &built)?;
+            let (r, files) = runner::write_report(&valid)?;
             outln!("{}", report::console_summary(&r, &files));
             Ok(ExitCode::SUCCESS)
         }
         Command::Report { dir, config } => {
             if let Some(c) = config {
-                outln!("wrote {}", runner::spec::write_spec_from_config(&dir, &c)?.display());
+                outln!(
+                    "wrote {}",
+                    runner::spec::write_spec_from_config(&dir, &c, &Registry::default())?.display()
+                );
             }
             let (r, files) = report::report_dir(&dir)?;
             outln!("{}", report::console_summary(&r, &files));
             Ok(ExitCode::SUCCESS)
         }
         Command::Eval { run_dir, layout, episodes, model } => {
-            let res = build::eval_run(&run_dir, model.into(), layout.as_deref(), episodes)?;
+            let res = runner::evaluate::eval_run(
+                &run_dir,
+                model.into(),
+                layout.as_deref(),
+                episodes,
+                &Registry::default(),
+            )?;
             let mut all = Vec::new();
             for (name, eps) in &res {
                 let v: Vec<f64> = eps.iter().map(|e| e.reward).collect();
@@ -330,7 +339,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
         }
         Command::Render { run_dir, output, layout, model, seed } => {
             let (reward, steps, collided) =
-                build::render_run(&run_dir, model.into(), layout.as_deref(), seed, &output)?;
+                runner::envs::sim2d::render_run(&run_dir, model.into(), layout.as_deref(), seed, &output)?;
             outln!(
                 "wrote {} ({steps} steps{})",
                 output.display(),

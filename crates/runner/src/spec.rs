@@ -1,40 +1,24 @@
-//! The link to the `report` crate: an experiment's [`ReportSpec`] (from its config and factory),
-//! written beside its runs as `report-spec.json`, and the report built from it.
+//! The link to the `report` crate: an experiment's [`ReportSpec`], written beside its runs as
+//! `report-spec.json`, and the report built from it.
 
 use std::path::{Path, PathBuf};
 
-use report::{ArmSpec, BaselineSpec, EnvKind, EvalSpec, Report, ReportSpec, SPEC_FORMAT};
+use report::{ArmSpec, EvalSpec, Report, ReportSpec, SPEC_FORMAT};
 
-use crate::config::{ArmKind, PaperTable};
-use crate::{EnvConfig, Experiment, Factory, RunnerError};
+use crate::{Overrides, Registry, RunnerError, ValidExperiment};
 
-/// The facts the report needs about `exp` (arms, seeds, layouts, the scripted baseline's scores,
-/// which are computed here by running the baseline on every layout).
+/// The facts the report needs about the experiment (arms, seeds, layouts, and the environment's:
+/// its kind and the scripted baseline's scores, computed here by running the baseline).
 ///
 /// # Errors
 /// A failing baseline.
-pub fn report_spec(exp: &Experiment, factory: &dyn Factory) -> Result<ReportSpec, RunnerError> {
-    let layouts = factory.layouts();
-    let baseline = match &exp.report.baseline {
-        Some(name) => {
-            let mut per_layout = std::collections::BTreeMap::new();
-            for l in &layouts {
-                let v =
-                    factory.baseline(l, exp.eval.generalization_episodes, exp.eval.seed)?.unwrap_or_default();
-                per_layout.insert(l.clone(), v.iter().sum::<f64>() / v.len() as f64);
-            }
-            Some(BaselineSpec { name: name.clone(), per_layout })
-        }
-        None => None,
-    };
+pub fn report_spec(valid: &ValidExperiment) -> Result<ReportSpec, RunnerError> {
+    let exp = valid.experiment();
+    let facts = valid.envs().facts(exp.eval.generalization_episodes, exp.eval.seed)?;
     Ok(ReportSpec {
         format: SPEC_FORMAT,
         experiment: exp.name.clone(),
-        env: match &exp.env {
-            EnvConfig::Sim2d(_) => EnvKind::Sim2d,
-            EnvConfig::Torcs(t) if t.train.simulator.is_some() => EnvKind::TorcsSimulator,
-            EnvConfig::Torcs(_) => EnvKind::Torcs,
-        },
+        env: facts.kind,
         steps: exp.train.steps,
         eval: EvalSpec {
             every: exp.eval.every,
@@ -43,33 +27,11 @@ pub fn report_spec(exp: &Experiment, factory: &dyn Factory) -> Result<ReportSpec
             generalization_episodes: exp.eval.generalization_episodes,
         },
         seeds: exp.seeds.clone(),
-        arms: exp
-            .arms
-            .iter()
-            .map(|a| ArmSpec {
-                name: a.name.clone(),
-                kind: match a.kind() {
-                    ArmKind::Plain => report::ArmKind::Plain,
-                    ArmKind::Clustered => report::ArmKind::Clustered,
-                    ArmKind::Curious => report::ArmKind::Curious,
-                },
-            })
-            .collect(),
-        families: report::spec::families_of(&layouts),
-        paper_table: exp.report.paper_table.map(|t| match t {
-            PaperTable::Table3 => report::PaperTable::Table3,
-            PaperTable::Table4 => report::PaperTable::Table4,
-        }),
-        baseline,
+        arms: exp.arms.iter().map(|a| ArmSpec { name: a.name.clone(), kind: a.kind() }).collect(),
+        families: report::spec::families_of(&valid.envs().layouts()),
+        paper_table: exp.report.paper_table,
+        baseline: facts.baseline,
     })
-}
-
-/// Writes `<dir>/report-spec.json` for `exp` (`dir` is normally `exp.dir()`); returns its path.
-///
-/// # Errors
-/// A failing baseline, or I/O.
-pub fn write_spec(exp: &Experiment, factory: &dyn Factory, dir: &Path) -> Result<PathBuf, RunnerError> {
-    Ok(report_spec(exp, factory)?.write(dir)?)
 }
 
 /// Writes the spec, then `report.md`, `summary.json` and the figures into the experiment
@@ -77,9 +39,9 @@ pub fn write_spec(exp: &Experiment, factory: &dyn Factory, dir: &Path) -> Result
 ///
 /// # Errors
 /// Missing results, I/O or drawing failures.
-pub fn write_report(exp: &Experiment, factory: &dyn Factory) -> Result<(Report, Vec<PathBuf>), RunnerError> {
-    let dir = exp.dir();
-    let spec = report_spec(exp, factory)?;
+pub fn write_report(valid: &ValidExperiment) -> Result<(Report, Vec<PathBuf>), RunnerError> {
+    let dir = valid.experiment().dir();
+    let spec = report_spec(valid)?;
     let written = spec.write(&dir)?;
     let (r, mut files) = report::write_report(&dir, &spec)?;
     files.insert(0, written);
@@ -92,19 +54,20 @@ pub fn write_report(exp: &Experiment, factory: &dyn Factory) -> Result<(Report, 
 ///
 /// # Errors
 /// A bad config, a name mismatch, a failing baseline, or I/O.
-pub fn write_spec_from_config(dir: &Path, config: &Path) -> Result<PathBuf, RunnerError> {
-    let exp = crate::config::load(config, &crate::Overrides::default())?;
+pub fn write_spec_from_config(
+    dir: &Path,
+    config: &Path,
+    registry: &Registry,
+) -> Result<PathBuf, RunnerError> {
+    let valid = crate::config::load(config, &Overrides::default(), registry)?;
     let name = dir.file_name().and_then(|n| n.to_str()).unwrap_or_default();
-    if name != exp.name {
-        return Err(RunnerError::RunDir {
-            path: dir.to_path_buf(),
-            message: format!(
-                "is the directory of experiment {name:?}, but {} describes experiment {:?}",
-                config.display(),
-                exp.name
-            ),
-        });
+    if name != valid.experiment().name {
+        let message = format!(
+            "is the directory of experiment {name:?}, but {} describes experiment {:?}",
+            config.display(),
+            valid.experiment().name
+        );
+        return Err(RunnerError::RunDir { path: dir.to_path_buf(), message });
     }
-    let built = crate::build::Built::new(&exp)?;
-    write_spec(&exp, &built, dir)
+    Ok(report_spec(&valid)?.write(dir)?)
 }

@@ -11,7 +11,7 @@
 //! environment of that job shares the job's server slot, and an environment that resets takes the
 //! slot over (dropping, and so killing, the previous owner's TORCS process group). The training
 //! episode in progress at a record is therefore cut by the evaluation episodes and restarted
-//! afterwards (`Factory::shares_server`). Launch paths are resolved by [`super::launch`].
+//! afterwards (`EnvFactory::shares_server`). Launch paths are resolved by [`super::launch`].
 
 use std::collections::BTreeMap;
 use std::io::{Read, Write};
@@ -23,7 +23,8 @@ use rl_core::{Env, EnvError, EnvSpec, Persist, PersistError, Real, Step};
 use serde::{Deserialize, Serialize};
 use torcs_link::{TorcsConfig, TorcsEnv, TrackShape, ValidTorcsConfig};
 
-use crate::RunnerError;
+use crate::factory::{EnvContext, EnvFactory, EnvFacts};
+use crate::{BuildError, FieldError, RunnerError};
 
 /// `[env.torcs]`: the training environment, the test environment and the number of test rows.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -87,38 +88,74 @@ fn default_test_runs() -> u32 {
     10
 }
 
-/// The problems of a `[env.torcs]` section as (dotted key below `env.torcs`, message).
-pub(crate) fn problems(c: &TorcsSection) -> Vec<(String, String)> {
-    let mut p = Vec::new();
-    if let Err(e) = c.train.clone().check() {
-        p.push(("train".into(), e.to_string()));
+fn field_of(e: &torcs_link::ParamsError) -> &'static str {
+    match e {
+        torcs_link::ParamsError::OutOfRange { field, .. }
+        | torcs_link::ParamsError::BadText { field, .. }
+        | torcs_link::ParamsError::Inconsistent { field, .. } => field,
+        _ => "",
     }
-    if let Some(t) = &c.test
-        && let Err(e) = t.clone().check()
-    {
-        p.push(("test".into(), e.to_string()));
-    }
-    match (&c.test_track, &c.test) {
-        (Some(_), Some(_)) => p.push((
-            "test_track".into(),
-            "test_track and [env.torcs.test] exclude each other: keep one".into(),
-        )),
-        (None, None) => p.push((
-            String::new(),
-            "name the test environment: test_track = \"ruudskogen-like\" (with train.simulator) or an \
-             [env.torcs.test] table"
-                .into(),
-        )),
-        (Some(_), None) if c.train.simulator.is_none() => p.push((
-            "test_track".into(),
-            "test_track needs [env.torcs.train.simulator]; with a real server give [env.torcs.test]".into(),
-        )),
-        _ => {}
-    }
+}
+
+/// Checks a `[env.torcs]` section: the checked training and test configurations, the test's name.
+fn check(c: &TorcsSection) -> Result<(ValidTorcsConfig, ValidTorcsConfig, String), FieldError> {
+    let train = c.train.clone().check().map_err(|e| FieldError::new(field_of(&e), &e).within("train"))?;
+    let test = match (&c.test, c.test_track) {
+        (Some(_), Some(_)) => {
+            return Err(FieldError::new(
+                "test_track",
+                "test_track and [env.torcs.test] exclude each other: keep one",
+            ));
+        }
+        (None, None) => {
+            let m = "name the test environment: test_track = \"ruudskogen-like\" (with train.simulator) or an \
+                     [env.torcs.test] table";
+            return Err(FieldError::new("", m));
+        }
+        (Some(t), None) => t.clone(),
+        (None, Some(_)) if c.train.simulator.is_none() => {
+            let m = "test_track needs [env.torcs.train.simulator]; with a real server give [env.torcs.test]";
+            return Err(FieldError::new("test_track", m));
+        }
+        (None, Some(track)) => {
+            let mut t = c.train.clone();
+            if let Some(s) = t.simulator.as_mut() {
+                s.track = track;
+            }
+            t
+        }
+    };
+    let name = track_name(&test);
+    let test = test.check().map_err(|e| FieldError::new(field_of(&e), &e).within("test"))?;
     if !(1..=1000).contains(&c.test_runs) {
-        p.push(("test_runs".into(), format!("test_runs must be in 1..=1000, got {}", c.test_runs)));
+        return Err(FieldError::new(
+            "test_runs",
+            format!("test_runs must be in 1..=1000, got {}", c.test_runs),
+        ));
     }
-    p
+    Ok((train, test, name))
+}
+
+/// The registry entry: checks `[env.torcs]` (and that `report.baseline` is absent).
+pub(crate) fn build(c: TorcsSection, ctx: &EnvContext<'_>) -> Result<Box<dyn EnvFactory>, FieldError> {
+    // An unresolvable `${prefix}` is a "not runnable here" problem, not a schema error: `check`
+    // reports it and `run` refuses before building (`EnvFactory::not_runnable`).
+    let (train, test, test_name) = check(&c.resolved(ctx.base_dir).unwrap_or_else(|_| c.clone()))?;
+    if ctx.baseline.is_some() {
+        return Err(FieldError::root("report.baseline", "torcs has no baseline policy: remove it"));
+    }
+    let real = train.get().simulator.is_none() || test.get().simulator.is_none();
+    Ok(Box::new(TorcsEnvs {
+        not_runnable: c.not_runnable(ctx.base_dir),
+        train,
+        test,
+        test_name,
+        runs: c.test_runs,
+        episodes: ctx.generalization_episodes,
+        slots: real.then(|| Mutex::new(BTreeMap::new())),
+        races_dir: ctx.exp_dir.join("torcs-races"),
+        next_id: AtomicU64::new(0),
+    }))
 }
 
 /// What the test environment is called in generalization.csv: the simulator's track, or the stem
@@ -140,8 +177,7 @@ fn track_name(c: &TorcsConfig) -> String {
 type Slot = Arc<Mutex<Option<(u64, TorcsEnv)>>>;
 
 /// Checked `[env.torcs]`.
-#[derive(Debug)]
-pub(crate) struct TorcsBuilt {
+struct TorcsEnvs {
     train: ValidTorcsConfig,
     test: ValidTorcsConfig,
     test_name: String,
@@ -152,72 +188,18 @@ pub(crate) struct TorcsBuilt {
     /// Where per-job race files go (`<experiment>/torcs-races`).
     races_dir: PathBuf,
     next_id: AtomicU64,
+    not_runnable: Vec<super::launch::NotRunnable>,
 }
 
-fn build_err(what: &str, e: impl std::fmt::Display) -> RunnerError {
-    RunnerError::Build(format!("{what}: {e}"))
+fn torcs_err(e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> RunnerError {
+    BuildError::component("env.torcs", e).into()
 }
 
-impl TorcsBuilt {
-    /// Checks the section; `generalization_episodes` shifts the seeds of successive test rows.
-    /// `base` is the folder of the config file (relative launch paths resolve against it) and
-    /// `exp_dir` the experiment's output directory.
-    pub(crate) fn new(
-        c: &TorcsSection,
-        generalization_episodes: u32,
-        base: &Path,
-        exp_dir: &Path,
-    ) -> Result<Self, RunnerError> {
-        if let Some((k, m)) = problems(c).into_iter().next() {
-            let key = if k.is_empty() { "env.torcs".to_string() } else { format!("env.torcs.{k}") };
-            return Err(build_err(&key, m));
-        }
-        // An unresolvable `${prefix}` is a "not runnable here" problem, not a schema error: `check`
-        // reports it and `run` refuses before building (`Experiment::not_runnable`).
-        let resolved = c.resolved(base).unwrap_or_else(|_| c.clone());
-        let c = &resolved;
-        let train = c.train.clone().check().map_err(|e| build_err("env.torcs.train", e))?;
-        let test_cfg = match (&c.test, c.test_track) {
-            (Some(t), _) => t.clone(),
-            (None, Some(track)) => {
-                let mut t = c.train.clone();
-                if let Some(s) = t.simulator.as_mut() {
-                    s.track = track;
-                }
-                t
-            }
-            (None, None) => return Err(build_err("env.torcs", "no test environment")),
-        };
-        let test_name = track_name(&test_cfg);
-        let test = test_cfg.check().map_err(|e| build_err("env.torcs.test", e))?;
-        let real = train.get().simulator.is_none() || test.get().simulator.is_none();
-        Ok(Self {
-            train,
-            test,
-            test_name,
-            runs: c.test_runs,
-            episodes: generalization_episodes,
-            slots: real.then(|| Mutex::new(BTreeMap::new())),
-            races_dir: exp_dir.join("torcs-races"),
-            next_id: AtomicU64::new(0),
-        })
-    }
-
-    /// True with a real server: evaluation takes the server over, so the training episode restarts.
-    pub(crate) fn shares_server(&self) -> bool {
-        self.slots.is_some()
-    }
-
-    /// Names of the test rows: `<track>:1` … `<track>:<test_runs>`.
-    pub(crate) fn layouts(&self) -> Vec<String> {
-        (1..=self.runs).map(|i| format!("{}:{i}", self.test_name)).collect()
-    }
-
+impl TorcsEnvs {
     /// `role` names the server log (`server-<role>.log` in the run directory).
     fn env(&self, cfg: &ValidTorcsConfig, shift: u64, role: &str) -> Result<Box<dyn Env>, RunnerError> {
         let id = self.next_id.fetch_add(1, Ordering::Relaxed);
-        let probe =
-            |cfg: &ValidTorcsConfig| TorcsEnv::new(cfg.clone()).map_err(|e| build_err("env.torcs", e));
+        let probe = |cfg: &ValidTorcsConfig| TorcsEnv::new(cfg.clone()).map_err(torcs_err);
         let (inner, spec, cfg) = match &self.slots {
             None => {
                 let e = probe(cfg)?;
@@ -230,41 +212,57 @@ impl TorcsBuilt {
                 let log = crate::job::run_dir().map(|d| d.join(format!("server-{role}.log")));
                 let cfg = super::launch::for_job(cfg.get(), job, &self.races_dir, log)
                     .and_then(|c| c.check().map_err(|e| e.to_string()))
-                    .map_err(|e| build_err("env.torcs", e))?;
-                let slot = {
-                    let mut g = slots.lock().map_err(|_| build_err("env.torcs", "server slots poisoned"))?;
-                    Arc::clone(g.entry(job).or_default())
-                };
+                    .map_err(torcs_err)?;
+                let slot = Arc::clone(
+                    slots.lock().map_err(|_| torcs_err("server slots poisoned"))?.entry(job).or_default(),
+                );
                 (Inner::Shared(slot), probe(&cfg)?.spec().clone(), cfg)
             }
         };
         Ok(Box::new(Torcs { cfg, id, shift, spec, inner }))
     }
+}
 
-    /// The training environment.
-    pub(crate) fn train_env(&self) -> Result<Box<dyn Env>, RunnerError> {
+impl EnvFactory for TorcsEnvs {
+    fn train_env(&self) -> Result<Box<dyn Env>, RunnerError> {
         self.env(&self.train, 0, "train")
     }
 
-    /// The evaluation environment (training track).
-    pub(crate) fn eval_env(&self) -> Result<Box<dyn Env>, RunnerError> {
+    fn eval_env(&self) -> Result<Box<dyn Env>, RunnerError> {
         self.env(&self.train, 0, "eval")
     }
 
+    /// Names of the test rows: `<track>:1` … `<track>:<test_runs>`.
+    fn layouts(&self) -> Vec<String> {
+        (1..=self.runs).map(|i| format!("{}:{i}", self.test_name)).collect()
+    }
+
     /// The environment of test row `layout` (`<track>:i`).
-    pub(crate) fn layout_env(&self, layout: &str) -> Result<Box<dyn Env>, RunnerError> {
+    fn layout_env(&self, layout: &str) -> Result<Box<dyn Env>, RunnerError> {
         let i = layout
             .strip_prefix(&self.test_name)
             .and_then(|r| r.strip_prefix(':'))
             .and_then(|i| i.parse::<u32>().ok())
             .filter(|i| (1..=self.runs).contains(i))
-            .ok_or_else(|| {
-                build_err(
-                    "layout",
-                    format!("unknown layout {layout:?}: this experiment has {}", self.layouts().join(", ")),
-                )
-            })?;
+            .ok_or_else(|| BuildError::UnknownLayout { layout: layout.into(), known: self.layouts() })?;
         self.env(&self.test, u64::from(i - 1) * u64::from(self.episodes), "test")
+    }
+
+    /// True with a real server: evaluation takes the server over, so the training episode restarts.
+    fn shares_server(&self) -> bool {
+        self.slots.is_some()
+    }
+
+    fn facts(&self, _episodes: u32, _seed: u64) -> Result<EnvFacts, RunnerError> {
+        let sim = self.train.get().simulator.is_some();
+        Ok(EnvFacts {
+            kind: if sim { report::EnvKind::TorcsSimulator } else { report::EnvKind::Torcs },
+            baseline: None,
+        })
+    }
+
+    fn not_runnable(&self) -> Vec<super::launch::NotRunnable> {
+        self.not_runnable.clone()
     }
 }
 

@@ -1,0 +1,141 @@
+//! Records of a run: `metrics.csv` rows, the agent's extra losses (`extra_losses.csv`), the best
+//! model, and saved models.
+
+use std::path::Path;
+
+use rl_core::rng::stream;
+use rl_core::{Agent, Clusterer, EnvSpec};
+use serde::{Deserialize, Serialize};
+
+use crate::metrics::{self, MetricsRow};
+use crate::train::Run;
+use crate::{Factory, RunnerError};
+
+/// The best record so far.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Best {
+    /// Step of the record.
+    pub step: u64,
+    /// Its avg_episode_reward.
+    pub reward: f64,
+}
+
+/// The mean of one extra loss of the agent (TD3: `q2_loss`) over the updates since the previous
+/// record: a row of `extra_losses.csv` (`step,loss,mean`, written when the agent reports any).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LossRow {
+    /// Step of the record.
+    pub step: u64,
+    /// The loss's name.
+    pub loss: String,
+    /// Its mean over the updates that reported it.
+    pub mean: f64,
+}
+
+/// The header of `extra_losses.csv`.
+pub const LOSSES_HEADER: &str = "step,loss,mean";
+
+/// Writes `extra_losses.csv` atomically.
+fn write_losses(path: &Path, rows: &[LossRow]) -> Result<(), RunnerError> {
+    let mut s = format!("{LOSSES_HEADER}\n");
+    for r in rows {
+        s.push_str(&format!("{},{},{}\n", r.step, r.loss, r.mean));
+    }
+    rl_core::io::write_atomic(path, s.as_bytes()).map_err(|e| RunnerError::io(path, e))
+}
+
+impl Run {
+    /// A record: evaluation, the means of the losses since the previous record, the files, and the
+    /// best model when the evaluation is the best so far.
+    pub(crate) fn record(&mut self) -> Result<(), RunnerError> {
+        let reward = self.evaluate()?;
+        let mean = |s: f64, n: u64| if n == 0 { None } else { Some(s / n as f64) };
+        let c = &mut self.c;
+        self.rows.push(MetricsRow {
+            step: c.step,
+            avg_episode_reward: reward,
+            q_loss: mean(c.q_sum, c.n_updates),
+            policy_loss: mean(c.p_sum, c.n_policy),
+            categories: self.clusterer.as_ref().map_or(0, |c| c.n_categories() as u64),
+            episodes: c.episodes,
+            obs_clipped: c.obs_clipped,
+            server_restarts: c.server_restarts,
+            wall_seconds: c.wall,
+        });
+        (c.q_sum, c.p_sum, c.n_updates, c.n_policy) = (0.0, 0.0, 0, 0);
+        for (loss, sum, n) in c.extra.drain(..) {
+            self.losses.push(LossRow { step: c.step, loss, mean: sum / n as f64 });
+        }
+        self.write_records()?;
+        if self.best.is_none_or(|b| reward > b.reward) {
+            self.best = Some(Best { step: self.c.step, reward });
+            self.save_model(&self.plan.dir.join("best"))?;
+        }
+        Ok(())
+    }
+
+    /// Writes `metrics.csv` (and `extra_losses.csv` if there are extra losses) from the records.
+    pub(crate) fn write_records(&self) -> Result<(), RunnerError> {
+        metrics::write_metrics(&self.plan.dir.join("metrics.csv"), &self.rows)?;
+        if !self.losses.is_empty() {
+            write_losses(&self.plan.dir.join("extra_losses.csv"), &self.losses)?;
+        }
+        Ok(())
+    }
+
+    /// Saves the trained model: `dir/agent/` (Agent::save) and `dir/clusterer.bin` (its state).
+    ///
+    /// # Errors
+    /// I/O or component failures.
+    pub fn save_model(&self, dir: &Path) -> Result<(), RunnerError> {
+        let tmp = dir.with_extension("tmp");
+        if tmp.exists() {
+            std::fs::remove_dir_all(&tmp).map_err(|e| RunnerError::io(&tmp, e))?;
+        }
+        std::fs::create_dir_all(tmp.join("agent")).map_err(|e| RunnerError::io(&tmp, e))?;
+        self.agent
+            .save(&tmp.join("agent"))
+            .map_err(|source| RunnerError::Agent { context: format!("saving {}", dir.display()), source })?;
+        if let Some(c) = &self.clusterer {
+            let path = tmp.join("clusterer.bin");
+            rl_core::io::write_atomic_with(&path, |w| c.save_state(w)).map_err(|source| {
+                RunnerError::Persist { context: format!("saving {}", path.display()), source }
+            })?;
+        }
+        if dir.exists() {
+            std::fs::remove_dir_all(dir).map_err(|e| RunnerError::io(dir, e))?;
+        }
+        std::fs::rename(&tmp, dir).map_err(|e| RunnerError::io(dir, e))
+    }
+}
+
+/// A saved model loaded into fresh components: the agent and the clusterer (if the arm has one).
+pub type LoadedModel = (Box<dyn Agent>, Option<Box<dyn Clusterer>>);
+
+/// Loads a model saved by [`Run::save_model`] into fresh components of arm `arm`.
+///
+/// # Errors
+/// Missing files or components that do not match.
+pub fn load_model(
+    factory: &dyn Factory,
+    arm: usize,
+    seed: u64,
+    dir: &Path,
+    spec: &EnvSpec,
+) -> Result<LoadedModel, RunnerError> {
+    let mut clusterer = factory.clusterer(arm, spec.obs_dim)?;
+    let state_dim = clusterer.as_ref().map_or(spec.obs_dim, |c| c.state_dim());
+    let mut agent = factory.agent(arm, state_dim, spec.act_dim, &mut stream(seed, "ddpg.init"))?;
+    agent
+        .load(&dir.join("agent"))
+        .map_err(|source| RunnerError::Agent { context: format!("loading {}", dir.display()), source })?;
+    if let Some(c) = clusterer.as_mut() {
+        let path = dir.join("clusterer.bin");
+        let f = std::fs::File::open(&path).map_err(|e| RunnerError::io(&path, e))?;
+        c.load_state(&mut std::io::BufReader::new(f)).map_err(|source| RunnerError::Persist {
+            context: format!("loading {}", path.display()),
+            source,
+        })?;
+    }
+    Ok((agent, clusterer))
+}

@@ -1,0 +1,189 @@
+//! The registries of environments and agents, keyed by their TOML tag (`[env.sim2d]`,
+//! `[agent.td3]`): a new environment or agent is a new entry, from this crate or from a user's own
+//! code, not an edit of the runner.
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+
+use ddpg::{Ddpg, NoiseParams, ParamsError, Td3};
+use rl_core::Agent;
+use rl_core::rng::RlRng;
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+use crate::factory::{EnvContext, EnvFactory};
+use crate::{BuildError, FieldError, RunnerError, locate};
+
+/// A checked agent section: builds fresh agents of given state and action lengths from an init stream.
+pub type AgentBuilder =
+    Arc<dyn Fn(usize, usize, &mut RlRng) -> Result<Box<dyn Agent>, RunnerError> + Send + Sync>;
+
+type EnvEntry = Box<
+    dyn Fn(&toml::Value, &EnvContext<'_>) -> Result<(Box<dyn EnvFactory>, toml::Value), FieldError>
+        + Send
+        + Sync,
+>;
+type AgentEntry = Box<dyn Fn(&toml::Value) -> Result<(AgentBuilder, toml::Value), FieldError> + Send + Sync>;
+
+/// Environment and agent builders by tag. [`Registry::default`] holds `sim2d`, `torcs`, `ddpg`, `td3`.
+pub struct Registry {
+    envs: BTreeMap<String, EnvEntry>,
+    agents: BTreeMap<String, AgentEntry>,
+}
+
+impl std::fmt::Debug for Registry {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Registry")
+            .field("envs", &self.env_tags())
+            .field("agents", &self.agent_tags())
+            .finish()
+    }
+}
+
+impl Default for Registry {
+    fn default() -> Self {
+        Self::empty()
+            .env("sim2d", crate::envs::sim2d::build)
+            .env("torcs", crate::envs::torcs::build)
+            .agent("ddpg", ddpg_entry)
+            .agent("td3", td3_entry)
+    }
+}
+
+impl Registry {
+    /// No entries.
+    pub fn empty() -> Self {
+        Self { envs: BTreeMap::new(), agents: BTreeMap::new() }
+    }
+
+    /// Adds (or replaces) environment `tag`: `[env.<tag>]` is deserialised as `C` (its errors are
+    /// located in the file) and `build` checks it and returns the experiment's environments.
+    pub fn env<C, F>(mut self, tag: &str, build: F) -> Self
+    where
+        C: DeserializeOwned + Serialize,
+        F: Fn(C, &EnvContext<'_>) -> Result<Box<dyn EnvFactory>, FieldError> + Send + Sync + 'static,
+    {
+        let entry = move |v: &toml::Value, ctx: &EnvContext<'_>| {
+            let (c, resolved) = parse_section::<C>(v)?;
+            Ok((build(c, ctx)?, resolved))
+        };
+        self.envs.insert(tag.to_string(), Box::new(entry));
+        self
+    }
+
+    /// Adds (or replaces) agent `tag`: `[agent.<tag>]` is deserialised as `C` and `build` checks it.
+    pub fn agent<C, F>(mut self, tag: &str, build: F) -> Self
+    where
+        C: DeserializeOwned + Serialize,
+        F: Fn(C) -> Result<AgentBuilder, FieldError> + Send + Sync + 'static,
+    {
+        let entry = move |v: &toml::Value| {
+            let (c, resolved) = parse_section::<C>(v)?;
+            Ok((build(c)?, resolved))
+        };
+        self.agents.insert(tag.to_string(), Box::new(entry));
+        self
+    }
+
+    /// The environment tags.
+    pub fn env_tags(&self) -> Vec<&str> {
+        self.envs.keys().map(String::as_str).collect()
+    }
+
+    /// The agent tags.
+    pub fn agent_tags(&self) -> Vec<&str> {
+        self.agents.keys().map(String::as_str).collect()
+    }
+
+    /// Checks `[env.<tag>]`; the error's key is relative to the section.
+    pub(crate) fn build_env(
+        &self,
+        tag: &str,
+        v: &toml::Value,
+        ctx: &EnvContext<'_>,
+    ) -> Result<(Box<dyn EnvFactory>, toml::Value), FieldError> {
+        let known = self.env_tags().join(", ");
+        let entry = self.envs.get(tag).ok_or_else(|| {
+            FieldError::new("", format!("unknown environment `{tag}`: registered are {known}"))
+        })?;
+        entry(v, ctx)
+    }
+
+    /// Checks an agent table found at `key` (`agent`, `arms[2].agent`): `{ <tag> = { … } }` with a
+    /// registered tag, or else a flat DDPG table (the form of configs from before `[agent.<tag>]`).
+    /// Returns the builder and the resolved, tagged table.
+    pub(crate) fn build_agent(
+        &self,
+        key: &str,
+        t: &toml::Table,
+    ) -> Result<(AgentBuilder, toml::Table), FieldError> {
+        let tagged = t.keys().find(|k| self.agents.contains_key(*k));
+        let (tag, value, key) = match tagged {
+            Some(tag) if t.len() == 1 => (tag.as_str(), t[tag].clone(), format!("{key}.{tag}")),
+            Some(tag) => {
+                let msg = format!(
+                    "`{tag}` selects the agent: its settings go inside {key}.{tag}, nothing beside it"
+                );
+                return Err(FieldError::root(format!("{key}.{tag}"), msg));
+            }
+            None => ("ddpg", toml::Value::Table(t.clone()), key.to_string()),
+        };
+        let (builder, resolved) = self.agents[tag](&value).map_err(|e| e.within(&key))?;
+        Ok((builder, toml::Table::from_iter([(tag.to_string(), resolved)])))
+    }
+}
+
+/// Deserialises a section as `C` through its TOML text, so that an error names the key it is at;
+/// returns it and its resolved form (every default filled in).
+fn parse_section<C: DeserializeOwned + Serialize>(v: &toml::Value) -> Result<(C, toml::Value), FieldError> {
+    let toml::Value::Table(t) = v else {
+        return Err(FieldError::new("", format!("must be a table, got a {}", v.type_str())));
+    };
+    let text = toml::to_string(t).map_err(|e| FieldError::new("", e))?;
+    let c: C = toml::from_str(&text).map_err(|e| {
+        // A span over the whole text (a missing field of the section) names the section itself.
+        let key = match e.span() {
+            Some(s) if s.start > 0 || s.end < text.len() => locate::dotted(&locate::path_at(&text, s.start)),
+            _ => String::new(),
+        };
+        FieldError::new(key, e.message())
+    })?;
+    let resolved = toml::Value::try_from(&c).map_err(|e| FieldError::new("", e))?;
+    Ok((c, resolved))
+}
+
+/// The field of a DDPG / TD3 [`ParamsError`] (`noise` is the chosen noise's table).
+fn agent_field(e: &ParamsError, noise: &NoiseParams) -> String {
+    match e {
+        ParamsError::NoHiddenLayers => "hidden".into(),
+        ParamsError::ZeroUnits { layer } => format!("hidden[{layer}]"),
+        ParamsError::LearningRate { field, .. }
+        | ParamsError::AdamBeta { field, .. }
+        | ParamsError::TargetNoise { field, .. } => (*field).into(),
+        ParamsError::AdamEps { .. } => "adam_eps".into(),
+        ParamsError::Gamma { .. } => "gamma".into(),
+        ParamsError::Tau { .. } => "tau".into(),
+        ParamsError::ZeroBatch | ParamsError::BatchExceedsCapacity { .. } => "batch_size".into(),
+        ParamsError::ZeroCapacity => "replay_capacity".into(),
+        ParamsError::ZeroPolicyDelay => "policy_delay".into(),
+        ParamsError::Noise { field, .. } => match noise {
+            NoiseParams::Gaussian { .. } => format!("noise.gaussian.{field}"),
+            NoiseParams::OrnsteinUhlenbeck { .. } => format!("noise.ornstein_uhlenbeck.{field}"),
+        },
+        _ => String::new(),
+    }
+}
+
+fn agent_error(what: &str) -> impl Fn(ddpg::DdpgError) -> RunnerError + '_ {
+    move |e| BuildError::component(what, e).into()
+}
+
+fn ddpg_entry(p: ddpg::DdpgParams) -> Result<AgentBuilder, FieldError> {
+    let v = p.clone().check().map_err(|e| FieldError::new(agent_field(&e, &p.noise), &e))?;
+    Ok(Arc::new(move |s, a, rng| Ok(Box::new(Ddpg::new(v.clone(), s, a, rng).map_err(agent_error("ddpg"))?))))
+}
+
+fn td3_entry(p: ddpg::Td3Params) -> Result<AgentBuilder, FieldError> {
+    let v = p.clone().check().map_err(|e| FieldError::new(agent_field(&e, &p.noise), &e))?;
+    Ok(Arc::new(move |s, a, rng| Ok(Box::new(Td3::new(v.clone(), s, a, rng).map_err(agent_error("td3"))?))))
+}
