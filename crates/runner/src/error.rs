@@ -35,7 +35,8 @@ pub enum ConfigError {
     Invalid {
         /// The file.
         path: PathBuf,
-        /// 1-based line of the key (0 when the key is absent from the file and a default applies).
+        /// 1-based line of the key, or of its nearest table in the file when a default is at fault
+        /// (0: neither is in the file).
         line: usize,
         /// 1-based column.
         column: usize,
