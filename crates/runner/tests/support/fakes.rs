@@ -1,4 +1,5 @@
-//! Small fake components with hand-known behaviour.
+//! Small fake components with hand-known behaviour, built through the runner's `Factory` traits.
+#![allow(dead_code, unreachable_pub)]
 
 use std::io::{Read, Write};
 use std::path::Path;
@@ -12,21 +13,23 @@ use rl_core::{
     Resonance, Rng, Step, StepInfo, Transition, UpdateStats,
 };
 
-use crate::{Factory, RunnerError};
+use runner::{EnvFactory, Factory, RunnerError};
 
 /// What the fakes saw.
 #[derive(Clone, Default)]
-pub(super) struct Log {
+pub struct Log {
     pub transitions: Arc<Mutex<Vec<Tr>>>,
     pub learns: Arc<Mutex<usize>>,
     pub classifies: Arc<Mutex<usize>>,
     /// The match value Grid reports while learning (default 0.5).
     pub match_value: Arc<Mutex<Option<Real>>>,
+    /// Recorder behaves like TD3: policy_loss on even updates only, and an extra `q2_loss` = 10k.
+    pub delayed: Arc<Mutex<bool>>,
 }
 
 /// An owned transition.
 #[derive(Clone, Debug, PartialEq)]
-pub(super) struct Tr {
+pub struct Tr {
     pub state: Vec<Real>,
     pub reward: f64,
     pub next_state: Vec<Real>,
@@ -34,13 +37,13 @@ pub(super) struct Tr {
 }
 
 #[derive(Clone, Copy, PartialEq)]
-pub(super) enum Kind {
+pub enum Kind {
     Plain,
     Curious,
 }
 
 /// Observation x_t = 2t (bounds [0, 10]); collision (reward 0, terminated) at t = 7.
-pub(super) struct Line {
+pub struct Line {
     spec: EnvSpec,
     t: u32,
     running: bool,
@@ -85,7 +88,7 @@ impl Env for Line {
 }
 
 /// Category = floor(4u) (max 3), prototype (c/4, 1 − c/4), match 0.5; categories appear as seen.
-pub(super) struct Grid {
+pub struct Grid {
     seen: Vec<usize>,
     log: Log,
 }
@@ -144,8 +147,8 @@ impl Clusterer for Grid {
 }
 
 /// Acts with a = 0 (greedy) or a uniform draw (explore); update k ≥ 1 (from the 3rd observe on)
-/// reports q_loss = k and policy_loss = −k.
-pub(super) struct Recorder {
+/// reports q_loss = k and policy_loss = −k (`Log::delayed`: −k on even k only, and q2_loss = 10k).
+pub struct Recorder {
     dim: usize,
     observed: u64,
     updates: u64,
@@ -189,7 +192,12 @@ impl Agent for Recorder {
         }
         self.updates += 1;
         let k = self.updates as f64;
-        Ok(Some(UpdateStats::new(k, Some(-k))))
+        if !*self.log.delayed.lock().unwrap() {
+            return Ok(Some(UpdateStats::new(k, Some(-k))));
+        }
+        let mut u = UpdateStats::new(k, self.updates.is_multiple_of(2).then_some(-k));
+        u.extra.push("q2_loss", 10.0 * k);
+        Ok(Some(u))
     }
     fn save(&self, dir: &Path) -> Result<(), AgentError> {
         std::fs::write(dir.join("model"), b"x").map_err(|e| AgentError::Backend(Box::new(e)))
@@ -199,12 +207,15 @@ impl Agent for Recorder {
     }
 }
 
-pub(super) struct FakeFactory {
+pub struct FakeFactory {
     pub log: Log,
     pub kinds: Vec<Kind>,
 }
 
-impl Factory for FakeFactory {
+/// The fake environments: `Line` everywhere, one generalization layout `one`.
+pub struct FakeEnvs;
+
+impl EnvFactory for FakeEnvs {
     fn train_env(&self) -> Result<Box<dyn Env>, RunnerError> {
         let spec = EnvSpec::new(1, 1, vec![0.0], vec![10.0]).unwrap();
         Ok(Box::new(Line { spec, t: 0, running: false }))
@@ -217,6 +228,12 @@ impl Factory for FakeFactory {
     }
     fn layout_env(&self, _layout: &str) -> Result<Box<dyn Env>, RunnerError> {
         self.train_env()
+    }
+}
+
+impl Factory for FakeFactory {
+    fn env(&self) -> &dyn EnvFactory {
+        &FakeEnvs
     }
     fn agent(
         &self,
@@ -240,8 +257,5 @@ impl Factory for FakeFactory {
                 Some(Box::new(PrototypeCuriosity::new(CuriosityParams::default().check().unwrap())))
             }
         })
-    }
-    fn baseline(&self, _layout: &str, _episodes: u32, _seed: u64) -> Result<Option<Vec<f64>>, RunnerError> {
-        Ok(None)
     }
 }

@@ -1,12 +1,13 @@
-//! Unit tests of Algorithm 1 and the record logic against small fakes with hand-known numbers.
+//! Algorithm 1 and the record logic against small fakes with hand-known numbers.
 
+#[path = "support/fakes.rs"]
 mod fakes;
 
 use std::sync::atomic::AtomicBool;
 
 use fakes::*;
 
-use crate::train::{Run, RunPlan};
+use runner::{Run, RunPlan};
 
 fn plan(dir: &std::path::Path, arm: usize, steps: u64, every: u64) -> RunPlan {
     RunPlan {
@@ -129,13 +130,15 @@ fn interrupted_and_resumed_equals_uninterrupted() {
     whole.train(&AtomicBool::new(false), None, &|_| {}).unwrap();
     let mut part = Run::new(plan(&b, 0, 40, 10), &f).unwrap();
     // Stop mid-episode (step 23) and resume from the checkpoint in a fresh Run.
-    assert_eq!(part.train(&AtomicBool::new(false), Some(23), &|_| {}).unwrap(), crate::Outcome::Interrupted);
+    assert_eq!(part.train(&AtomicBool::new(false), Some(23), &|_| {}).unwrap(), runner::Outcome::Interrupted);
     drop(part);
     let mut resumed = Run::resume(plan(&b, 0, 40, 10), &f).unwrap();
     assert_eq!(resumed.step(), 23);
     resumed.train(&AtomicBool::new(false), None, &|_| {}).unwrap();
-    let strip = |rows: &[crate::metrics::MetricsRow]| {
-        rows.iter().map(|r| crate::metrics::MetricsRow { wall_seconds: 0.0, ..r.clone() }).collect::<Vec<_>>()
+    let strip = |rows: &[runner::metrics::MetricsRow]| {
+        rows.iter()
+            .map(|r| runner::metrics::MetricsRow { wall_seconds: 0.0, ..r.clone() })
+            .collect::<Vec<_>>()
     };
     assert_eq!(strip(whole.rows()), strip(resumed.rows()));
     assert_eq!(whole.rows().len(), 4);
@@ -143,4 +146,29 @@ fn interrupted_and_resumed_equals_uninterrupted() {
     assert!(Run::resume(plan(&b, 0, 50, 10), &f).is_err());
     std::fs::remove_dir_all(&a).unwrap();
     std::fs::remove_dir_all(&b).unwrap();
+}
+
+#[test]
+fn delayed_policy_loss_and_extra_losses_are_averaged_per_record() {
+    let log = Log::default();
+    *log.delayed.lock().unwrap() = true;
+    let f = FakeFactory { log, kinds: vec![Kind::Plain] };
+    let dir = tmp("td3like");
+    // Records at steps 4 and 7; update k happens at observe k + 2, so k = 1, 2 before the first
+    // record and k = 3, 4, 5 before the second. policy_loss only on k = 2 and 4; q2_loss = 10k.
+    let mut run = Run::new(plan(&dir, 0, 7, 4), &f).unwrap();
+    run.train(&AtomicBool::new(false), None, &|_| {}).unwrap();
+    let r = run.rows();
+    assert_eq!((r[0].q_loss, r[0].policy_loss), (Some(1.5), Some(-2.0)));
+    assert_eq!((r[1].q_loss, r[1].policy_loss), (Some(4.0), Some(-4.0)));
+    let text = std::fs::read_to_string(dir.join("extra_losses.csv")).unwrap();
+    assert_eq!(text, "step,loss,mean\n4,q2_loss,15\n7,q2_loss,40\n");
+    // A plain agent reports no extras: no file.
+    let plain = tmp("noextra");
+    let f = FakeFactory { log: Log::default(), kinds: vec![Kind::Plain] };
+    Run::new(plan(&plain, 0, 7, 4), &f).unwrap().train(&AtomicBool::new(false), None, &|_| {}).unwrap();
+    assert!(!plain.join("extra_losses.csv").exists());
+    for d in [dir, plain] {
+        std::fs::remove_dir_all(&d).unwrap();
+    }
 }
