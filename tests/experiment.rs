@@ -30,6 +30,14 @@ fn quick_2d_end_to_end() {
     }
     let dir = out.join("quick-2d");
     for run_dir in run_dirs(&exp) {
+        // No machine path in the results: the run's dir is written relative to the experiment.
+        let res: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(run_dir.join("result.json")).unwrap()).unwrap();
+        let rel = run_dir.strip_prefix(&dir).unwrap().to_str().unwrap().to_string();
+        assert_eq!(res["plan"]["dir"], serde_json::Value::String(rel.clone()), "{}", run_dir.display());
+        let info: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(run_dir.join("run.json")).unwrap()).unwrap();
+        assert_eq!(info["plan"]["dir"], serde_json::Value::String(rel));
         let m = std::fs::read_to_string(run_dir.join("metrics.csv")).unwrap();
         let mut lines = m.lines();
         assert_eq!(lines.next(), Some(METRICS_HEADER));

@@ -126,7 +126,19 @@ fn write_json<T: Serialize>(path: &Path, v: &T) -> Result<(), RunnerError> {
 /// # Errors
 /// A missing or malformed file.
 pub fn read_run_info(dir: &Path) -> Result<RunInfo, RunnerError> {
-    read_json(&dir.join("run.json"))
+    let mut info: RunInfo = read_json(&dir.join("run.json"))?;
+    info.plan.dir = dir.to_path_buf();
+    Ok(info)
+}
+
+/// `plan` as written into a run's files: its `dir` relative to the experiment directory
+/// (`<arm>/seed-<k>`), so that results hold no machine path and can be moved; readers put the
+/// directory they read from back in.
+fn portable(plan: &RunPlan) -> RunPlan {
+    let mut p = plan.clone();
+    let rel: PathBuf = plan.dir.iter().rev().take(2).collect::<Vec<_>>().into_iter().rev().collect();
+    p.dir = rel;
+    p
 }
 
 /// Reads a finished run's `result.json` (`None` if the run is not finished).
@@ -135,7 +147,12 @@ pub fn read_run_info(dir: &Path) -> Result<RunInfo, RunnerError> {
 /// A malformed file.
 pub fn read_result(dir: &Path) -> Result<Option<RunResult>, RunnerError> {
     let p = dir.join("result.json");
-    if p.exists() { read_json(&p).map(Some) } else { Ok(None) }
+    if !p.exists() {
+        return Ok(None);
+    }
+    let mut r: RunResult = read_json(&p)?;
+    r.plan.dir = dir.to_path_buf();
+    Ok(Some(r))
 }
 
 /// Executes one run to its end (or to a stop): resume or skip as the directory says.
@@ -174,7 +191,10 @@ pub fn execute_run(
         std::fs::create_dir_all(&dir).map_err(|e| RunnerError::io(&dir, e))?;
         Run::new(plan.clone(), valid)?
     };
-    write_json(&dir.join("run.json"), &RunInfo { plan: plan.clone(), experiment: valid.resolved().clone() })?;
+    write_json(
+        &dir.join("run.json"),
+        &RunInfo { plan: portable(&plan), experiment: valid.resolved().clone() },
+    )?;
     if run.train(opts.stop, opts.stop_at, progress)? == Outcome::Interrupted {
         return Ok(RunStatus::Interrupted);
     }
@@ -185,7 +205,7 @@ pub fn execute_run(
     write_json(
         &dir.join("result.json"),
         &RunResult {
-            plan,
+            plan: portable(&plan),
             best: run.best(),
             final_reward: last.as_ref().map_or(f64::NAN, |r| r.avg_episode_reward),
             wall_seconds: last.map_or(0.0, |r| r.wall_seconds),
