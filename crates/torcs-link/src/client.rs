@@ -22,21 +22,38 @@ pub enum IdentifyStep {
     TimedOut,
 }
 
-/// Identification as a pure state machine: `SCR(init …)` is resent every `resend` until
-/// `***identified***` arrives or `deadline` passes; every other datagram (stale sensor messages of
-/// a restarted race, say) is ignored.
+/// Identification as a pure state machine: `SCR(init …)` is resent until `***identified***`
+/// arrives or `deadline` passes; every other datagram (stale sensor messages of a restarted race,
+/// say) is ignored. The resend comes `fast` after a send that was refused (nothing bound the port
+/// yet: the datagram is gone, as when TORCS is still starting) and `slow` after one that was not
+/// (it may be queued at the server: an early duplicate would be read later as an action, one step
+/// out of turn, or start a new race of the simulator).
 #[derive(Clone, Debug)]
 pub struct Identify {
-    resend: Duration,
+    fast: Duration,
+    slow: Duration,
     deadline: Duration,
     last_sent: Option<Duration>,
+    refused: bool,
     attempts: u32,
 }
 
+/// Resend interval after an identification that was not refused, unless `identify_resend_ms` is longer.
+pub const SLOW_RESEND: Duration = Duration::from_millis(1000);
+
 impl Identify {
     /// A new handshake; times are measured from its start.
-    pub fn new(resend: Duration, deadline: Duration) -> Self {
-        Self { resend, deadline, last_sent: None, attempts: 0 }
+    pub fn new(fast: Duration, slow: Duration, deadline: Duration) -> Self {
+        Self { fast, slow: slow.max(fast), deadline, last_sent: None, refused: false, attempts: 0 }
+    }
+
+    /// Records that the last identification was refused (ICMP port unreachable): it never arrived.
+    pub fn refused(&mut self) {
+        self.refused = true;
+    }
+
+    fn interval(&self) -> Duration {
+        if self.refused { self.fast } else { self.slow }
     }
 
     /// Number of identification messages the machine asked to send.
@@ -56,14 +73,15 @@ impl Identify {
         }
         let due = match self.last_sent {
             None => true,
-            Some(t) => elapsed >= t + self.resend,
+            Some(t) => elapsed >= t + self.interval(),
         };
         if due {
             self.last_sent = Some(elapsed);
+            self.refused = false;
             self.attempts += 1;
             return IdentifyStep::Send;
         }
-        let next = self.last_sent.map_or(elapsed, |t| t + self.resend).min(self.deadline);
+        let next = self.last_sent.map_or(elapsed, |t| t + self.interval()).min(self.deadline);
         IdentifyStep::Wait(next.saturating_sub(elapsed).max(Duration::from_millis(1)))
     }
 }
@@ -162,9 +180,10 @@ impl ScrClient {
         }
     }
 
-    /// Identifies with `SCR(init …)`, resent every `resend` until `***identified***` or `deadline`.
-    /// "Connection refused" (the server is not up yet) is retried. `alive` runs between waits
-    /// (e.g. to notice that a launched server exited) and aborts with its error.
+    /// Identifies with `SCR(init …)` until `***identified***` or `deadline`: resent `resend` after
+    /// a refused send ("connection refused": the server is not up yet), [`SLOW_RESEND`] (or
+    /// `resend` if longer) after one that may have arrived. `alive` runs between waits (e.g. to
+    /// notice that a launched server exited) and aborts with its error.
     ///
     /// # Errors
     /// [`TorcsError::IdentifyTimeout`], socket errors, or `alive`'s error.
@@ -178,7 +197,7 @@ impl ScrClient {
     ) -> Result<u32, TorcsError> {
         let init = format_init(client_id, angles);
         let start = Instant::now();
-        let mut machine = Identify::new(resend, deadline);
+        let mut machine = Identify::new(resend, SLOW_RESEND, deadline);
         let mut received: Option<usize> = None;
         loop {
             let step = machine.poll(start.elapsed(), received.map(|n| &self.buf[..n]));
@@ -194,14 +213,19 @@ impl ScrClient {
                     });
                 }
                 IdentifyStep::Send => match self.send(&init, "SCR(init)") {
-                    Ok(()) | Err(TorcsError::ServerGone { .. }) => {}
+                    Ok(()) => {}
+                    Err(TorcsError::ServerGone { .. }) => machine.refused(),
                     Err(e) => return Err(e),
                 },
                 IdentifyStep::Wait(w) => {
                     alive()?;
                     match self.recv_one(w.min(POLL_SLICE)) {
                         Ok(r) => received = r,
-                        Err(TorcsError::ServerGone { .. }) => {}
+                        Err(TorcsError::ServerGone { .. }) => {
+                            machine.refused();
+                            // The refusal arrives at once; do not spin until the fast resend.
+                            std::thread::sleep(Duration::from_millis(1));
+                        }
                         Err(e) => return Err(e),
                     }
                 }
@@ -310,7 +334,7 @@ mod tests {
 
     #[test]
     fn identify_resends_every_period_until_the_deadline() {
-        let mut m = Identify::new(ms(1000), ms(2500));
+        let mut m = Identify::new(ms(1000), ms(1000), ms(2500));
         assert_eq!(m.poll(ms(0), None), IdentifyStep::Send);
         assert_eq!(m.poll(ms(10), None), IdentifyStep::Wait(ms(990)));
         assert_eq!(m.poll(ms(999), Some(b"(angle 0)\0")), IdentifyStep::Wait(ms(1)));
@@ -322,8 +346,29 @@ mod tests {
     }
 
     #[test]
+    fn identify_resends_fast_only_after_a_refusal() {
+        let mut m = Identify::new(ms(50), ms(1000), ms(5000));
+        assert_eq!(m.poll(ms(0), None), IdentifyStep::Send);
+        m.refused(); // nothing listened: the next send is due 50 ms later
+        assert_eq!(m.poll(ms(10), None), IdentifyStep::Wait(ms(40)));
+        assert_eq!(m.poll(ms(50), None), IdentifyStep::Send);
+        // Not refused this time (the port is bound): the next resend waits the slow 1000 ms.
+        assert_eq!(m.poll(ms(60), None), IdentifyStep::Wait(ms(990)));
+        assert_eq!(m.poll(ms(1049), None), IdentifyStep::Wait(ms(1)));
+        assert_eq!(m.poll(ms(1050), None), IdentifyStep::Send);
+        m.refused();
+        assert_eq!(m.poll(ms(1100), None), IdentifyStep::Send);
+        assert_eq!(m.poll(ms(1101), Some(b"***identified***\0")), IdentifyStep::Identified);
+        assert_eq!(m.attempts(), 4);
+        // A slow interval shorter than the fast one is raised to it.
+        let mut m = Identify::new(ms(2000), ms(1000), ms(5000));
+        assert_eq!(m.poll(ms(0), None), IdentifyStep::Send);
+        assert_eq!(m.poll(ms(1), None), IdentifyStep::Wait(ms(1999)));
+    }
+
+    #[test]
     fn identify_stops_at_identified_even_late() {
-        let mut m = Identify::new(ms(1000), ms(2500));
+        let mut m = Identify::new(ms(1000), ms(1000), ms(2500));
         assert_eq!(m.poll(ms(0), None), IdentifyStep::Send);
         assert_eq!(m.poll(ms(5), Some(b"***restart***\0")), IdentifyStep::Wait(ms(995)));
         assert_eq!(m.poll(ms(3000), Some(b"***identified***\0")), IdentifyStep::Identified);

@@ -86,8 +86,9 @@ pub struct TorcsConfig {
     pub relaunch_every: Option<NonZeroU32>,
     /// Deadline for `***identified***` (ms).
     pub identify_timeout_ms: u64,
-    /// Interval between `SCR(init …)` resends (ms; 1,000 in the SCR client, 50 here: TORCS binds
-    /// its port ~60 ms after start, and the first `SCR(init …)` usually goes out before that).
+    /// Interval between `SCR(init …)` resends after a refused one (ms; 1,000 in the SCR client, 50
+    /// here: TORCS binds its port ~60 ms after start, and the first `SCR(init …)` usually goes out
+    /// before that). After a send that was not refused the client waits 1 s (or this, if longer).
     pub identify_resend_ms: u64,
     /// Deadline for each sensor message (ms).
     pub step_timeout_ms: u64,

@@ -14,7 +14,7 @@ mod sensors;
 pub mod sim;
 
 pub use action::{Action, DEFAULT_ANGLES, format_action, format_init, parse_action, parse_init, push_action};
-pub use client::{Identify, IdentifyStep, ScrClient};
+pub use client::{Identify, IdentifyStep, SLOW_RESEND, ScrClient};
 pub use config::{LaunchConfig, Reset, TorcsConfig, ValidTorcsConfig};
 pub use env::TorcsEnv;
 pub use episode::{EpisodeEnd, EpisodeTracker, Outcome};
