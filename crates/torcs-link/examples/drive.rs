@@ -6,11 +6,11 @@
 //! cargo run --release -p torcs-link --example drive [-- STEPS]
 //! cargo run --release -p torcs-link --example drive -- STEPS --torcs /opt/torcs \
 //!     [--race configs/torcs/race-alpine-1.xml] [--index 8] [--episodes 3] [--direct] [-t MICROS]
-//!     [--block-buffered]
+//!     [--block-buffered] [--resend-ms MS]
 //! ```
 //! `--index k` runs scr_server robot k (UDP 3001 + k); `--direct` launches `torcs-bin` itself
 //! instead of the `bin/torcs` wrapper script; `-t` is passed to TORCS (its wait for each answer);
-//! `--block-buffered` sets `line_buffered = false`.
+//! `--block-buffered` sets `line_buffered = false`; `--resend-ms` sets `identify_resend_ms`.
 #![allow(clippy::print_stdout)]
 
 use std::path::PathBuf;
@@ -82,6 +82,7 @@ struct Real {
     direct: bool,
     timeout_us: Option<String>,
     line_buffered: bool,
+    resend_ms: u64,
 }
 
 fn real(steps: u64, r: Real) -> Result<(), Box<dyn std::error::Error>> {
@@ -130,6 +131,7 @@ fn real(steps: u64, r: Real) -> Result<(), Box<dyn std::error::Error>> {
         .reset(Reset::Relaunch)
         .launch(Some(launch))
         .max_steps(steps)
+        .identify_resend_ms(r.resend_ms)
         .check()?;
     let mut env = TorcsEnv::new(cfg)?;
     let (mut total_steps, mut total_secs) = (0u64, 0.0);
@@ -173,6 +175,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut race =
         PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/torcs/race-alpine-1.xml"));
     let (mut index, mut episodes, mut direct, mut timeout_us, mut line_buffered) = (8, 3, false, None, true);
+    let mut resend_ms = TorcsConfig::default().identify_resend_ms;
     while let Some(a) = args.next() {
         let mut value = || args.next().ok_or_else(|| format!("{a} needs a value"));
         match a.as_str() {
@@ -183,6 +186,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "-t" => timeout_us = Some(value()?),
             "--direct" => direct = true,
             "--block-buffered" => line_buffered = false,
+            "--resend-ms" => resend_ms = value()?.parse()?,
             s => steps = s.parse().map_err(|_| format!("unknown argument {s:?}"))?,
         }
     }
@@ -190,7 +194,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         None => simulator(steps),
         Some(prefix) => {
             let race = std::fs::canonicalize(&race)?;
-            real(steps, Real { prefix, race, index, episodes, direct, timeout_us, line_buffered })
+            real(steps, Real { prefix, race, index, episodes, direct, timeout_us, line_buffered, resend_ms })
         }
     }
 }
