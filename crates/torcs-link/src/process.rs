@@ -310,6 +310,16 @@ impl ServerProcess {
         if self.ended {
             return;
         }
+        if let Some(s) = reap_group(self.pid, self.pid) {
+            self.leader_status = Some(s);
+        }
+        if !group_alive(self.pid) {
+            // Already gone: no signal to a group id the system may hand out again.
+            self.ended = true;
+            self.watchdog.disarm();
+            self.output.wait_closed(OUTPUT_WAIT);
+            return;
+        }
         // SAFETY: kill(2) on our own process group id; no memory is involved.
         unsafe { libc::kill(-self.pid, libc::SIGTERM) };
         let mut gone = self.wait_gone(TERM_GRACE);
