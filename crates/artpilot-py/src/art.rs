@@ -69,9 +69,9 @@ fn params<F: Scalar>(
 
 fn params_message(e: &ParamsError, rho: f64, alpha: f64, beta: f64) -> String {
     match e {
-        ParamsError::Vigilance { .. } => format!("rho (vigilance) must be in [0, 1], got {rho}"),
-        ParamsError::Choice { .. } => format!("alpha (choice) must be finite and > 0, got {alpha}"),
-        ParamsError::LearningRate { .. } => format!("beta (learning rate) must be in (0, 1], got {beta}"),
+        ParamsError::Vigilance { .. } => format!("rho (vigilance) must be in [0, 1], got {rho:?}"),
+        ParamsError::Choice { .. } => format!("alpha (choice) must be finite and > 0, got {alpha:?}"),
+        ParamsError::LearningRate { .. } => format!("beta (learning rate) must be in (0, 1], got {beta:?}"),
         ParamsError::NotANumber { field } => {
             let name = match *field {
                 "vigilance" => "rho",
