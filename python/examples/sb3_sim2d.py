@@ -115,10 +115,19 @@ def main():
                 self.best_actor = copy.deepcopy(actor)
             print(f"step {self.num_timesteps}: avg_episode_reward {mean:.2f}", flush=True)
 
+        # SB3 calls on_step after the env step and before that step's update; the runner records
+        # after the update, so the record is taken when the next rollout starts (or after learn).
+        pending = False
+
         def _on_step(self):
             if self.num_timesteps % EVAL_EVERY == 0 or self.num_timesteps == args.steps:
-                self._record()
+                self.pending = True
             return True
+
+        def _on_rollout_start(self):
+            if self.pending:
+                self.pending = False
+                self._record()
 
     env = gym.make("artpilot/Sim2d-v0")  # paper-2d's training layout, no start jitter
     model = PaperDDPG(
@@ -141,6 +150,9 @@ def main():
     records = Records()
     t0 = time.time()
     model.learn(total_timesteps=args.steps, callback=records)
+    if records.pending:  # the last step's record, after its update
+        records.pending = False
+        records._record()
     train_seconds = time.time() - t0
 
     final_actor = model.actor
