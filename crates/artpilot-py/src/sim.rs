@@ -3,10 +3,9 @@
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-use numpy::{
-    IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArrayDyn,
-};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayDyn, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
+use pyo3::intern;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rl_core::rng::stream;
@@ -47,11 +46,14 @@ fn env_error(e: EnvError) -> PyErr {
 /// numpy float, or a one-element sequence (converted to `f32` with round-to-nearest, as numpy's
 /// `astype(np.float32)`).
 fn action_value(a: &Bound<'_, PyAny>) -> PyResult<Vec<Real>> {
-    if let Ok(arr) = a.extract::<PyReadonlyArrayDyn<'_, f32>>() {
-        return Ok(arr.as_array().iter().copied().collect());
+    // `to_vec` copies the (tiny) buffer without taking a borrow flag, which costs more than the
+    // step itself; non-contiguous arrays fall back to an element-wise read.
+    if let Ok(arr) = a.cast::<PyArrayDyn<f32>>() {
+        return Ok(arr.to_vec().unwrap_or_else(|_| arr.readonly().as_array().iter().copied().collect()));
     }
-    if let Ok(arr) = a.extract::<PyReadonlyArrayDyn<'_, f64>>() {
-        return Ok(arr.as_array().iter().map(|&v| v as f32).collect());
+    if let Ok(arr) = a.cast::<PyArrayDyn<f64>>() {
+        let v = arr.to_vec().unwrap_or_else(|_| arr.readonly().as_array().iter().copied().collect());
+        return Ok(v.into_iter().map(|v| v as f32).collect());
     }
     if let Ok(v) = a.extract::<f64>() {
         return Ok(vec![v as f32]);
@@ -107,10 +109,10 @@ impl Sim2dCore {
         let p = self.env.pose();
         self.trajectory.push((p.x, p.y));
         let info = PyDict::new(py);
-        info.set_item("collision", s.info.collision)?;
-        info.set_item("pose", (p.x, p.y, p.theta))?;
-        info.set_item("steps", self.env.steps())?;
-        info.set_item("action_clipped", s.info.action_clipped > 0)?;
+        info.set_item(intern!(py, "collision"), s.info.collision)?;
+        info.set_item(intern!(py, "pose"), (p.x, p.y, p.theta))?;
+        info.set_item(intern!(py, "steps"), self.env.steps())?;
+        info.set_item(intern!(py, "action_clipped"), s.info.action_clipped > 0)?;
         Ok((s.obs.into_pyarray(py), s.reward, s.terminated, s.truncated, info))
     }
 
