@@ -18,6 +18,7 @@ Each figure is the best of ``--repeats`` runs (a preempted run can only be slowe
 
 import argparse
 import json
+import os
 import platform
 import time
 import warnings
@@ -47,15 +48,25 @@ def best_time(fn, repeats):
     return best, out
 
 
-def artlib_fit(cls, X):
-    m = cls(rho=0.9, alpha=0.001, beta=1.0)
-    m.set_data_bounds(np.zeros(X.shape[1]), np.ones(X.shape[1]))
-    prepared = m.prepare_data(X)  # complement coding, outside the timed region
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        t = time.perf_counter()
-        m.fit(prepared)
-        return time.perf_counter() - t, np.asarray(m.labels_), len(m.W)
+def same_labels(a, b):
+    if np.array_equal(a, b):
+        return "identical"
+    return f"no: {np.mean(a != b):.1%} of rows differ"
+
+
+def artlib_fit(cls, X, repeats=1):
+    """Best time of ``repeats`` fits from scratch (complement coding outside the timed region)."""
+    best = float("inf")
+    for _ in range(repeats):
+        m = cls(rho=0.9, alpha=0.001, beta=1.0)
+        m.set_data_bounds(np.zeros(X.shape[1]), np.ones(X.shape[1]))
+        prepared = m.prepare_data(X)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            t = time.perf_counter()
+            m.fit(prepared)
+            best = min(best, time.perf_counter() - t)
+    return best, np.asarray(m.labels_), len(m.W)
 
 
 def bench_fuzzy_art(n, n_python, repeats):
@@ -66,8 +77,11 @@ def bench_fuzzy_art(n, n_python, repeats):
         Xd = X.astype(dtype)
         secs, m = best_time(lambda: FuzzyART(rho=0.9, dtype=dtype).fit(Xd), repeats)
         reference[dtype] = m.labels_
-        rows.append((f"artpilot.FuzzyART ({dtype})", n, m.n_categories_, n / secs,
-                     "reference" if dtype == "float64" else bool(np.array_equal(m.labels_, reference["float64"]))))
+        if dtype == "float64":
+            same = "(the reference)"
+        else:  # float32 rounds differently at near-ties, and one different label changes later ones
+            same = same_labels(m.labels_, reference["float64"])
+        rows.append((f"artpilot.FuzzyART ({dtype})", n, m.n_categories_, n / secs, same))
         secs, _ = best_time(lambda: m.predict(Xd), repeats)
         rows.append((f"artpilot.FuzzyART.predict ({dtype})", n, m.n_categories_, n / secs, "-"))
     try:
@@ -76,14 +90,14 @@ def bench_fuzzy_art(n, n_python, repeats):
     except ImportError:
         rows.append(("artlib (not installed)", 0, 0, float("nan"), "-"))
         return rows
-    secs, labels, k = artlib_fit(Compiled, X)
+    secs, labels, k = artlib_fit(Compiled, X, repeats)
     rows.append((f"artlib {artlib.__version__} FuzzyART, compiled", n, k, n / secs,
-                 bool(np.array_equal(labels, reference["float64"]))))
+                 same_labels(labels, reference["float64"])))
     Xs = X[:n_python]
     secs, labels, k = artlib_fit(artlib.FuzzyART, Xs)
     want = FuzzyART(rho=0.9).fit(Xs).labels_
-    rows.append((f"artlib {artlib.__version__} FuzzyART, Python", n_python, k, n_python / secs,
-                 bool(np.array_equal(labels, want))))
+    rows.append((f"artlib {artlib.__version__} FuzzyART, Python (first {n_python:,} rows)", n_python, k,
+                 n_python / secs, same_labels(labels, want)))
     return rows
 
 
@@ -125,9 +139,10 @@ def main():
     ap.add_argument("--steps", type=int, default=200_000)
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
-    print(f"machine: {platform.processor() or platform.machine()}, Python {platform.python_version()}, "
+    load = ", ".join(f"{v:.1f}" for v in os.getloadavg())
+    print(f"machine: {platform.machine()}, {os.cpu_count()} cores, load average {load}; Python {platform.python_version()}, "
           f"numpy {np.__version__}, gymnasium {gym.__version__}, artpilot {artpilot.__version__}")
-    print("\n| Fuzzy ART, one online pass (rho 0.9, 5-d, 30 blobs) | samples | categories | samples/s | labels = artpilot float64 |")
+    print("\n| Fuzzy ART, one online pass (rho 0.9, 5-d, 30 blobs) | samples | categories | samples/s | labels vs artpilot float64 |")
     print("| --- | ---: | ---: | ---: | --- |")
     for name, n, k, rate, same in bench_fuzzy_art(args.samples, args.python_samples, args.repeats):
         print(f"| {name} | {n:,} | {k:,} | {rate:,.0f} | {same} |")
