@@ -90,7 +90,7 @@ class Sim2dEnv(gym.Env):
         Physics (defaults: configs/paper-2d.toml).
     pixels : bool, default=False
         Observation ``{"sensors": Box(0, 1, (5,)), "pixels": Box(0, 255, (H, W, 3), uint8)}``, the
-        frame drawn by sim2d's renderer at every step (slow: milliseconds per step).
+        frame drawn by sim2d's renderer at every step (slow: ~18 ms per step).
     render_mode : {"rgb_array", None}
         ``render()`` returns the frame (layout, car, rays, this episode's trajectory).
 
