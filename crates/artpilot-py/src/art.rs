@@ -24,6 +24,8 @@ trait Scalar: fuzzy_art::Float + Element + Display {
     /// A Python float read as a config file would be: through its shortest decimal text (so
     /// `rho=0.9` in `float32` is the `f32` nearest 0.9, not the `f64` nearest 0.9 rounded again).
     fn from_python(v: f64) -> Self;
+    /// Widens exactly to f64.
+    fn widen(self) -> f64;
 }
 
 impl Scalar for f32 {
@@ -32,12 +34,18 @@ impl Scalar for f32 {
         // `{:?}` of an f64 is its shortest round-trip decimal (or NaN / inf), which always parses.
         f32::from_str(&format!("{v:?}")).unwrap_or(v as f32)
     }
+    fn widen(self) -> f64 {
+        f64::from(self)
+    }
 }
 
 impl Scalar for f64 {
     const DTYPE: &'static str = "float64";
     fn from_python(v: f64) -> Self {
         v
+    }
+    fn widen(self) -> f64 {
+        self
     }
 }
 
@@ -64,14 +72,31 @@ fn params<F: Scalar>(
         .learning_rate(from_python(beta))
         .max_categories(max)
         .check()
-        .map_err(|e| PyValueError::new_err(params_message(&e, rho, alpha, beta)))
+        .map_err(|e| PyValueError::new_err(params_message::<F>(&e, rho, alpha, beta)))
 }
 
-fn params_message(e: &ParamsError, rho: f64, alpha: f64, beta: f64) -> String {
+/// `v` as given, plus what it became in precision `F` when that is what broke it (a finite value
+/// that overflows to inf or underflows to 0 in float32).
+fn shown<F: Scalar>(v: f64) -> String {
+    let c = F::from_python(v).widen();
+    if v.is_finite() && v != 0.0 && (c.is_infinite() || c == 0.0) {
+        format!("{v:?} ({c:?} in {})", F::DTYPE)
+    } else {
+        format!("{v:?}")
+    }
+}
+
+fn params_message<F: Scalar>(e: &ParamsError, rho: f64, alpha: f64, beta: f64) -> String {
     match e {
-        ParamsError::Vigilance { .. } => format!("rho (vigilance) must be in [0, 1], got {rho:?}"),
-        ParamsError::Choice { .. } => format!("alpha (choice) must be finite and > 0, got {alpha:?}"),
-        ParamsError::LearningRate { .. } => format!("beta (learning rate) must be in (0, 1], got {beta:?}"),
+        ParamsError::Vigilance { .. } => {
+            format!("rho (vigilance) must be in [0, 1], got {}", shown::<F>(rho))
+        }
+        ParamsError::Choice { .. } => {
+            format!("alpha (choice) must be finite and > 0, got {}", shown::<F>(alpha))
+        }
+        ParamsError::LearningRate { .. } => {
+            format!("beta (learning rate) must be in (0, 1], got {}", shown::<F>(beta))
+        }
         ParamsError::NotANumber { field } => {
             let name = match *field {
                 "vigilance" => "rho",

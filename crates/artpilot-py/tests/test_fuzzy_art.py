@@ -201,9 +201,13 @@ def test_bad_parameters_raise_at_fit(params, message):
         m.fit(np.full((3, 2), 0.5))
 
 
-def test_alpha_beyond_float32_range_is_an_error():
-    with pytest.raises(ValueError, match="alpha"):
-        FuzzyART(alpha=1e300, dtype="float32").fit(np.full((3, 2), 0.5, dtype=np.float32))
+@pytest.mark.parametrize(
+    "alpha, message", [(1e300, r"got 1e300 \(inf in float32\)"), (1e-50, r"got 1e-50 \(0.0 in float32\)")]
+)
+def test_alpha_beyond_float32_range_is_an_error(alpha, message):
+    with pytest.raises(ValueError, match=r"alpha \(choice\) must be finite and > 0, " + message):
+        FuzzyART(alpha=alpha, dtype="float32").fit(np.full((3, 2), 0.5, dtype=np.float32))
+    FuzzyART(alpha=alpha).fit(np.full((3, 2), 0.5))  # fine in float64
 
 
 def test_get_params_set_params_clone():
