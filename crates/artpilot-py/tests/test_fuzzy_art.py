@@ -1,11 +1,14 @@
 """artpilot.FuzzyART: hand-worked numbers, artlib's reference runs, a plain reimplementation, errors,
 parameters and pickling."""
 
+import os
 import pickle
+import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ARTLIB_CASES, TINY_CSV, artlib_case, bits, reference_fuzzy_art
+from conftest import ARTLIB_CASES, ARTLIB_DATA, CRATES, TINY_CSV, artlib_case, bits, reference_fuzzy_art
 from sklearn.base import clone
 
 from artpilot import FuzzyART
@@ -248,3 +251,36 @@ def test_unfitted_predict_raises():
 
     with pytest.raises(NotFittedError):
         FuzzyART().predict(np.full((2, 2), 0.5))
+
+
+def cluster_binary():
+    """The root package's `cluster` example, if built (`cargo test --workspace --release` builds it)."""
+    dirs = [os.environ.get("CARGO_TARGET_DIR"), str(CRATES.parent / "target")]
+    for d in filter(None, dirs):
+        p = Path(d) / "release" / "examples" / "cluster"
+        if p.is_file() and os.access(p, os.X_OK):
+            return p
+    return None
+
+
+@pytest.mark.parametrize("k, epochs", [(0, 2), (3, 1), (5, 3)])
+def test_labels_and_weights_equal_the_cluster_example(tmp_path, k, epochs):
+    # The CLI's output itself: E x rows labels (epoch after epoch) and the final weights.
+    exe = cluster_binary()
+    if exe is None:
+        pytest.skip("the cluster example is not built (cargo build --release --example cluster)")
+    rho, alpha, beta, _ = ARTLIB_CASES[k]
+    data = ARTLIB_DATA / f"case_{k}.data.csv"
+    weights = tmp_path / "w.csv"
+    out = subprocess.run(
+        [exe, "--rho", repr(rho), "--alpha", repr(alpha), "--beta", repr(beta), "--epochs", str(epochs),
+         "--weights", weights, data],
+        check=True, capture_output=True, text=True,
+    ).stdout.split()
+    X = np.loadtxt(data, delimiter=",", ndmin=2)
+    printed = np.array(out, dtype=np.int64).reshape(epochs, len(X))
+    for e in range(epochs):
+        m = FuzzyART(rho=rho, alpha=alpha, beta=beta, epochs=e + 1).fit(X)
+        assert m.labels_.tolist() == printed[e].tolist(), f"epoch {e + 1}"
+    W = np.loadtxt(weights, delimiter=",", ndmin=2)
+    assert np.array_equal(bits(m.weights_), bits(W))
