@@ -41,7 +41,7 @@ impl Run {
     /// I/O or a component that cannot save its state.
     pub fn checkpoint(&self) -> Result<(), RunnerError> {
         let path = self.plan.dir.join(CHECKPOINT);
-        let perr = |source| RunnerError::Persist { context: format!("writing {}", path.display()), source };
+        let perr = |source| RunnerError::Persist(format!("writing {}", path.display()), source);
         // An environment that is not resumable mid-episode: the episode restarts on resume.
         let mut env_bytes = Vec::new();
         let env_saved = match self.env.save_state(&mut env_bytes) {
@@ -89,7 +89,7 @@ impl Run {
     /// A missing or foreign checkpoint, a different plan, or component failures.
     pub fn resume(plan: RunPlan, factory: &dyn Factory) -> Result<Run, RunnerError> {
         let path = plan.dir.join(CHECKPOINT);
-        let perr = |source| RunnerError::Persist { context: format!("reading {}", path.display()), source };
+        let perr = |source| RunnerError::Persist(format!("reading {}", path.display()), source);
         let file = std::fs::File::open(&path).map_err(|e| RunnerError::io(&path, e))?;
         let mut r = std::io::BufReader::new(file);
         let r: &mut dyn Read = &mut r;

@@ -122,21 +122,14 @@ pub enum BuildError {
         found: String,
     },
     /// An agent whose dimensions do not fit the run.
-    #[error(
-        "arm {arm}: the agent takes states of {got_state} and gives actions of {got_action}; the run \
-         needs {state} and {action}"
-    )]
+    #[error("arm {arm}: the agent takes (state, action) lengths {got:?}, the run needs {needs:?}")]
     Dimensions {
         /// Index of the arm.
         arm: usize,
-        /// The agent's state length.
-        got_state: usize,
-        /// The agent's action length.
-        got_action: usize,
-        /// The state length of the run.
-        state: usize,
-        /// The action length of the environment.
-        action: usize,
+        /// The agent's (state, action) lengths.
+        got: (usize, usize),
+        /// The run's.
+        needs: (usize, usize),
     },
 }
 
@@ -168,54 +161,24 @@ pub enum RunnerError {
         /// The I/O error.
         source: std::io::Error,
     },
-    /// The environment failed.
-    #[error("{context}: environment: {source}")]
-    Env {
-        /// Where (run and phase).
-        context: String,
-        /// The error.
-        source: rl_core::EnvError,
-    },
-    /// The agent failed.
-    #[error("{context}: agent: {source}")]
-    Agent {
-        /// Where.
-        context: String,
-        /// The error.
-        source: rl_core::AgentError,
-    },
-    /// The clusterer failed.
-    #[error("{context}: clusterer: {source}")]
-    Cluster {
-        /// Where.
-        context: String,
-        /// The error.
-        source: rl_core::ClusterError,
-    },
-    /// The reward shaper failed.
-    #[error("{context}: curiosity: {source}")]
-    Shape {
-        /// Where.
-        context: String,
-        /// The error.
-        source: curiosity::CuriosityError,
-    },
-    /// An observation did not fit the environment's spec.
-    #[error("{context}: observation: {source}")]
-    Spec {
-        /// Where.
-        context: String,
-        /// The error.
-        source: rl_core::SpecError,
-    },
-    /// A checkpoint or saved model could not be written or read.
-    #[error("{context}: {source}")]
-    Persist {
-        /// Where.
-        context: String,
-        /// The error.
-        source: rl_core::PersistError,
-    },
+    /// The environment failed (where: run and phase; the error).
+    #[error("{0}: environment: {1}")]
+    Env(String, rl_core::EnvError),
+    /// The agent failed (where: run and phase; the error).
+    #[error("{0}: agent: {1}")]
+    Agent(String, rl_core::AgentError),
+    /// The clusterer failed (where: run and phase; the error).
+    #[error("{0}: clusterer: {1}")]
+    Cluster(String, rl_core::ClusterError),
+    /// The reward shaper failed (where: run and phase; the error).
+    #[error("{0}: curiosity: {1}")]
+    Shape(String, curiosity::CuriosityError),
+    /// An observation did not fit the environment's spec (where: run and phase; the error).
+    #[error("{0}: observation: {1}")]
+    Spec(String, rl_core::SpecError),
+    /// A checkpoint or saved model could not be written or read (where; the error).
+    #[error("{0}: {1}")]
+    Persist(String, rl_core::PersistError),
     /// A greedy episode that never ends (the environment never terminates nor truncates).
     #[error("{context}: the episode did not end in {steps} steps")]
     EndlessEpisode {

@@ -47,7 +47,7 @@ pub fn greedy_episode<E: Env + ?Sized>(
     let sdim = agent.state_dim();
     let (mut unit, mut enc, mut s) = (vec![0.0; spec.obs_dim], vec![0.0; sdim], vec![0.0; sdim]);
     let mut rng = stream(seed, "eval");
-    let env_err = |source| RunnerError::Env { context: context.to_string(), source };
+    let env_err = |source| RunnerError::Env(context.to_string(), source);
     let mut obs = env.reset(Some(seed)).map_err(env_err)?;
     watch(env);
     let (mut reward, mut steps) = (0.0, 0u64);
@@ -55,7 +55,7 @@ pub fn greedy_episode<E: Env + ?Sized>(
         to_state(&spec, clusterer.as_deref_mut(), false, &obs, &mut unit, &mut enc, &mut s, context)?;
         let a = agent
             .act(&s, Mode::Greedy, &mut rng)
-            .map_err(|source| RunnerError::Agent { context: context.to_string(), source })?;
+            .map_err(|source| RunnerError::Agent(context.to_string(), source))?;
         let st = env.step(&a).map_err(env_err)?;
         watch(env);
         reward += st.reward;

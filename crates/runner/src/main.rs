@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
 use runner::metrics::Model;
 use runner::{Overrides, Registry, RunOptions, RunStatus, config};
 
@@ -23,21 +23,6 @@ macro_rules! outln {
 struct Cli {
     #[command(subcommand)]
     command: Command,
-}
-
-#[derive(Clone, Copy, Debug, ValueEnum)]
-enum ModelArg {
-    Final,
-    Best,
-}
-
-impl From<ModelArg> for Model {
-    fn from(m: ModelArg) -> Self {
-        match m {
-            ModelArg::Final => Model::Final,
-            ModelArg::Best => Model::Best,
-        }
-    }
 }
 
 #[derive(Subcommand, Debug)]
@@ -90,8 +75,8 @@ enum Command {
         #[arg(long, value_parser = at_least_one_u32)]
         episodes: Option<u32>,
         /// Which saved model.
-        #[arg(long, value_enum, default_value = "final")]
-        model: ModelArg,
+        #[arg(long, default_value = "final", value_parser = model)]
+        model: Model,
     },
     /// Rebuilds report.md, summary.json and the figures of an experiment directory from its files.
     Report {
@@ -113,12 +98,17 @@ enum Command {
         #[arg(long)]
         layout: Option<String>,
         /// Which saved model.
-        #[arg(long, value_enum, default_value = "final")]
-        model: ModelArg,
+        #[arg(long, default_value = "final", value_parser = model)]
+        model: Model,
         /// Episode seed (default: the experiment's eval.seed).
         #[arg(long)]
         seed: Option<u64>,
     },
+}
+
+/// `--model final|best`.
+fn model(s: &str) -> Result<Model, String> {
+    s.parse().map_err(|()| "final or best".to_string())
 }
 
 fn at_least_one(s: &str) -> Result<usize, String> {
@@ -149,17 +139,13 @@ fn resume_command(
     jobs: usize,
 ) -> String {
     let mut c = format!("artpilot run {}", config.display());
-    if let Some(o) = out {
-        c.push_str(&format!(" --out {}", o.display()));
-    }
-    if let Some(s) = inv.seeds {
-        c.push_str(&format!(" --seeds {s}"));
-    }
-    if let Some(s) = inv.steps {
-        c.push_str(&format!(" --steps {s}"));
-    }
-    c.push_str(&format!(" --jobs {jobs} --resume"));
-    c
+    let flags = [
+        out.map(|o| format!(" --out {}", o.display())),
+        inv.seeds.map(|s| format!(" --seeds {s}")),
+        inv.steps.map(|s| format!(" --steps {s}")),
+    ];
+    c.extend(flags.into_iter().flatten());
+    c + &format!(" --jobs {jobs} --resume")
 }
 
 /// Flag values the config file is not to blame for.
@@ -317,7 +303,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Eval { run_dir, layout, episodes, model } => {
             let res = runner::evaluate::eval_run(
                 &run_dir,
-                model.into(),
+                model,
                 layout.as_deref(),
                 episodes,
                 &Registry::default(),
@@ -339,7 +325,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
         }
         Command::Render { run_dir, output, layout, model, seed } => {
             let (reward, steps, collided) =
-                runner::envs::sim2d::render_run(&run_dir, model.into(), layout.as_deref(), seed, &output)?;
+                runner::envs::sim2d::render_run(&run_dir, model, layout.as_deref(), seed, &output)?;
             outln!(
                 "wrote {} ({steps} steps{})",
                 output.display(),

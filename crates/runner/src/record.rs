@@ -95,12 +95,11 @@ impl Run {
         std::fs::create_dir_all(tmp.join("agent")).map_err(|e| RunnerError::io(&tmp, e))?;
         self.agent
             .save(&tmp.join("agent"))
-            .map_err(|source| RunnerError::Agent { context: format!("saving {}", dir.display()), source })?;
+            .map_err(|source| RunnerError::Agent(format!("saving {}", dir.display()), source))?;
         if let Some(c) = &self.clusterer {
             let path = tmp.join("clusterer.bin");
-            rl_core::io::write_atomic_with(&path, |w| c.save_state(w)).map_err(|source| {
-                RunnerError::Persist { context: format!("saving {}", path.display()), source }
-            })?;
+            rl_core::io::write_atomic_with(&path, |w| c.save_state(w))
+                .map_err(|source| RunnerError::Persist(format!("saving {}", path.display()), source))?;
         }
         if dir.exists() {
             std::fs::remove_dir_all(dir).map_err(|e| RunnerError::io(dir, e))?;
@@ -128,14 +127,12 @@ pub fn load_model(
     let mut agent = factory.agent(arm, state_dim, spec.act_dim, &mut stream(seed, "ddpg.init"))?;
     agent
         .load(&dir.join("agent"))
-        .map_err(|source| RunnerError::Agent { context: format!("loading {}", dir.display()), source })?;
+        .map_err(|source| RunnerError::Agent(format!("loading {}", dir.display()), source))?;
     if let Some(c) = clusterer.as_mut() {
         let path = dir.join("clusterer.bin");
         let f = std::fs::File::open(&path).map_err(|e| RunnerError::io(&path, e))?;
-        c.load_state(&mut std::io::BufReader::new(f)).map_err(|source| RunnerError::Persist {
-            context: format!("loading {}", path.display()),
-            source,
-        })?;
+        let ctx = format!("loading {}", path.display());
+        c.load_state(&mut std::io::BufReader::new(f)).map_err(|source| RunnerError::Persist(ctx, source))?;
     }
     Ok((agent, clusterer))
 }

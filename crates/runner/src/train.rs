@@ -139,10 +139,9 @@ pub(crate) fn to_state(
     out: &mut [Real],
     context: &str,
 ) -> Result<(usize, Option<Resonance>), RunnerError> {
-    let clipped = spec
-        .normalise_into(obs, unit)
-        .map_err(|source| RunnerError::Spec { context: context.to_string(), source })?;
-    let cl = |source| RunnerError::Cluster { context: context.to_string(), source };
+    let clipped =
+        spec.normalise_into(obs, unit).map_err(|source| RunnerError::Spec(context.to_string(), source))?;
+    let cl = |source| RunnerError::Cluster(context.to_string(), source);
     let Some(c) = clusterer else {
         out.copy_from_slice(unit);
         return Ok((clipped, None));
@@ -166,10 +165,9 @@ impl Run {
         let clusterer = factory.clusterer(plan.arm, spec.obs_dim)?;
         let state_dim = clusterer.as_ref().map_or(spec.obs_dim, |c| c.state_dim());
         let agent = factory.agent(plan.arm, state_dim, spec.act_dim, &mut stream(plan.seed, "ddpg.init"))?;
-        if (agent.state_dim(), agent.action_dim()) != (state_dim, spec.act_dim) {
-            let (got_state, got_action) = (agent.state_dim(), agent.action_dim());
-            let (arm, state, action) = (plan.arm, state_dim, spec.act_dim);
-            return Err(BuildError::Dimensions { arm, got_state, got_action, state, action }.into());
+        let (got, needs) = ((agent.state_dim(), agent.action_dim()), (state_dim, spec.act_dim));
+        if got != needs {
+            return Err(BuildError::Dimensions { arm: plan.arm, got, needs }.into());
         }
         let rng = Streams {
             env: stream(plan.seed, "env"),
@@ -250,7 +248,7 @@ impl Run {
                 return Ok(Outcome::Interrupted);
             }
             if let Err(e) = self.one_step() {
-                if matches!(e, RunnerError::Env { .. }) && self.c.step > 0 {
+                if matches!(e, RunnerError::Env(..)) && self.c.step > 0 {
                     // The environment gave up (e.g. a server that cannot be relaunched): the episode
                     // is lost, the run so far is not. Resuming starts a new episode at this step.
                     self.c.need_reset = true;
@@ -303,27 +301,22 @@ impl Run {
     }
 
     fn agent_err(&self, phase: &'static str) -> impl FnOnce(rl_core::AgentError) -> RunnerError + '_ {
-        move |source| RunnerError::Agent { context: self.ctx(phase), source }
+        move |source| RunnerError::Agent(self.ctx(phase), source)
     }
 
     /// One step of Algorithm 1.
     fn one_step(&mut self) -> Result<(), RunnerError> {
         if self.c.need_reset {
             let seed = self.rng.env.random::<u64>();
-            let obs = self
-                .env
-                .reset(Some(seed))
-                .map_err(|source| RunnerError::Env { context: self.ctx("reset"), source })?;
+            let obs =
+                self.env.reset(Some(seed)).map_err(|source| RunnerError::Env(self.ctx("reset"), source))?;
             self.agent.begin_episode();
             self.observe_state(&obs, false, "state")?;
             self.c.need_reset = false;
         }
         let action =
             self.agent.act(&self.state, Mode::Explore, &mut self.rng.noise).map_err(self.agent_err("act"))?;
-        let st = self
-            .env
-            .step(&action)
-            .map_err(|source| RunnerError::Env { context: self.ctx("step"), source })?;
+        let st = self.env.step(&action).map_err(|source| RunnerError::Env(self.ctx("step"), source))?;
         let resonance = self.observe_state(&st.obs, true, "next state")?;
         self.c.server_restarts += u64::from(st.info.backend_restart);
         let reward = match (&mut self.shaper, resonance) {
@@ -334,9 +327,7 @@ impl Run {
                     encoded: &self.encoded,
                     prototype: &self.next_state,
                 };
-                sh.shape(input)
-                    .map_err(|source| RunnerError::Shape { context: self.ctx("shape"), source })?
-                    .reward
+                sh.shape(input).map_err(|source| RunnerError::Shape(self.ctx("shape"), source))?.reward
             }
             _ => st.reward,
         };
