@@ -80,7 +80,7 @@ enum Command {
     },
     /// Rebuilds report.md, summary.json and the figures of an experiment directory from its files.
     Report {
-        /// The experiment directory, <out>/<name> (report-spec.json and ARM/seed-K/ results).
+        /// The experiment directory, OUT/NAME (report-spec.json and ARM/seed-K/ results).
         dir: PathBuf,
         /// First write DIR/report-spec.json from this experiment file (for a directory from before
         /// the spec existed; e.g. DIR/experiment.toml).
