@@ -335,7 +335,14 @@ impl TorcsEnv {
         }
         let client = self.client.as_mut().ok_or_else(|| TorcsError::Sim("no client".into()))?;
         client.send_action(&controls)?;
-        let msg = self.recv()?;
+        // A late duplicate of the handshake reply (a resent SCR(init) that the server answered
+        // twice, e.g. on a loaded machine) carries no sensors: skip it and take the next message.
+        let msg = loop {
+            match self.recv()? {
+                ServerMessage::Identified => {}
+                m => break m,
+            }
+        };
         let info = |collision| StepInfo { collision, action_clipped: clipped, backend_restart: false };
         match msg {
             ServerMessage::Sensors(s) => {
@@ -367,9 +374,7 @@ impl TorcsEnv {
                     info: info(false),
                 })
             }
-            ServerMessage::Identified => {
-                Err(TorcsError::Protocol { got: "***identified***", while_doing: "stepping" })
-            }
+            ServerMessage::Identified => unreachable!("skipped above"),
         }
     }
 }
