@@ -42,8 +42,9 @@ fn intro(s: &mut String, r: &Report, spec: &ReportSpec) -> (&'static str, &'stat
             let _ = writeln!(
                 s,
                 "Rows \"Index\" 1–{n} are repeated test runs on the test track: index i, episode k starts \
-                 with seed eval.seed + (i − 1)·{g} + k (the simulator's start jitter; real TORCS ignores \
-                 it, so there the rows are repeated races from the same grid position).\n",
+                 with seed eval.seed + (i − 1)·{g} + k: the simulator's start jitter, and with `perturb_steps` \
+                 set (real TORCS, which cannot be seeded) the seeded steer perturbation of the first steps; \
+                 without either, the rows are repeated races from the same grid position.\n",
                 n = r.layouts.len(),
                 g = r.generalization_episodes
             );

@@ -3,8 +3,9 @@
 //!
 //! Generalization rows ("Index" 1..=`test_runs`) are repeated runs on the one test track: index `i`,
 //! episode `k` resets with seed `eval.seed + (i − 1)·generalization_episodes + k`, which the loopback
-//! simulator turns into its start jitter (real TORCS ignores it: the rows are then repeated races
-//! from the same grid position, as in the paper's Table 4).
+//! simulator turns into its start jitter and, with `perturb_steps` set, torcs-link into a seeded steer
+//! perturbation of the first steps (real TORCS cannot be seeded; without it the rows are repeated
+//! races from the same grid position).
 //!
 //! Real servers (no `simulator`): one TORCS per UDP port. Job k of the `--jobs` pool has its own
 //! server on port `port + k` (a copy of the race file with the scr_server car index k); every
