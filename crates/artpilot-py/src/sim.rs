@@ -49,10 +49,16 @@ fn action_value(a: &Bound<'_, PyAny>) -> PyResult<Vec<Real>> {
     // `to_vec` copies the (tiny) buffer without taking a borrow flag, which costs more than the
     // step itself; non-contiguous arrays fall back to an element-wise read.
     if let Ok(arr) = a.cast::<PyArrayDyn<f32>>() {
-        return Ok(arr.to_vec().unwrap_or_else(|_| arr.readonly().as_array().iter().copied().collect()));
+        return match arr.to_vec() {
+            Ok(v) => Ok(v),
+            Err(_) => Ok(strided(arr)?),
+        };
     }
     if let Ok(arr) = a.cast::<PyArrayDyn<f64>>() {
-        let v = arr.to_vec().unwrap_or_else(|_| arr.readonly().as_array().iter().copied().collect());
+        let v = match arr.to_vec() {
+            Ok(v) => v,
+            Err(_) => strided(arr)?,
+        };
         return Ok(v.into_iter().map(|v| v as f32).collect());
     }
     if let Ok(v) = a.extract::<f64>() {
@@ -65,6 +71,14 @@ fn action_value(a: &Bound<'_, PyAny>) -> PyResult<Vec<Real>> {
         "action must be a float array of shape (1,) or a float, got {}",
         a.get_type().name()?
     )))
+}
+
+/// The elements of a non-contiguous array, in logical order.
+fn strided<T: numpy::Element + Copy>(arr: &Bound<'_, PyArrayDyn<T>>) -> PyResult<Vec<T>> {
+    let view = arr
+        .try_readonly()
+        .map_err(|e| PyRuntimeError::new_err(format!("cannot read the action array: {e}")))?;
+    Ok(view.as_array().iter().copied().collect())
 }
 
 /// A `sim2d::Sim2d` (the paper's 2D obstacle world) driven from Python; `artpilot.Sim2dEnv` is the

@@ -122,6 +122,8 @@ def test_action_forms_clipping_and_errors():
         env.step(np.array([np.nan], dtype=np.float32))
     with pytest.raises(ValueError, match="action has 2 components, expected 1"):
         env.step(np.zeros(2, dtype=np.float32))
+    with pytest.raises(ValueError, match="action has 2 components, expected 1"):
+        env.step(np.zeros(4, dtype=np.float64)[::3])  # a strided view
     with pytest.raises(TypeError, match="action must be"):
         env.step("left")
     with pytest.raises(RuntimeError, match="call reset"):
