@@ -7,7 +7,7 @@ import math
 import gymnasium as gym
 import numpy as np
 import pytest
-from conftest import bits
+from conftest import CRATES, bits
 from gymnasium.utils.env_checker import check_env
 
 import artpilot
@@ -260,3 +260,61 @@ def test_module_surface():
     assert "FuzzyART" in dir(artpilot)
     with pytest.raises(AttributeError):
         artpilot.Nope  # noqa: B018
+
+
+# The runner's generalization protocol (crates/runner/README.md): every member of the family,
+# 5 episodes with the evaluation jitter, episode k reset with seed eval.seed + k = 1000000 + k.
+EVAL_SEED, EPISODES = 1_000_000, 5
+RESULTS = CRATES.parent / "docs" / "results" / "paper-2d"
+
+
+def generalization_episodes(policy):
+    """(layout, episode, reward, steps, collided) of `policy(obs) -> a` under the runner's protocol."""
+    out = []
+    for i in range(1, 11):
+        env = gym.make(ENV_ID, layout="generalization", index=i, jitter="evaluation")
+        for k in range(EPISODES):
+            obs, _ = env.reset(seed=EVAL_SEED + k)
+            total, steps = 0.0, 0
+            while True:
+                obs, r, terminated, truncated, info = env.step(np.array([policy(obs)], dtype=np.float32))
+                total += r
+                steps += 1
+                if terminated or truncated:
+                    break
+            out.append((f"generalization:{i}", k, total, steps, info["collision"]))
+    return out
+
+
+def reactive(obs):
+    # sim2d's `reactive` baseline, in float32 as the crate computes it (crates/sim2d/src/baseline.rs).
+    f = np.float32
+    left, right = f(obs[0]) + f(obs[1]), f(obs[3]) + f(obs[4])
+    a = float(np.clip(f(2.0) * (right - left), -1.0, 1.0))
+    if obs[2] < 1.0 and abs(a) < 0.5:
+        a = 1.0 if right >= left else -1.0
+    return a
+
+
+def test_reactive_baseline_reproduces_the_runners_reference_row():
+    # The "reactive (baseline)" column of docs/results/paper-2d/report.md, computed in Rust by
+    # sim2d::evaluate_baseline for the runner's report: the Python env, a Python copy of the policy
+    # and a Python episode loop give the same per-layout means.
+    want = [651.80, 680.80, 209.20, 259.00, 420.80, 603.80, 918.00, 191.60, 391.60, 1000.00]
+    episodes = generalization_episodes(reactive)
+    got = [np.mean([e[2] for e in episodes if e[0] == f"generalization:{i}"]) for i in range(1, 11)]
+    assert [round(g, 2) for g in got] == want
+
+
+def test_saturated_policy_reproduces_a_committed_runner_run():
+    # The runner's DDPG seed 0 of the committed paper-2d results ended saturated at a = -1 (its
+    # training-layout reward is 14.7 at every late record): its generalization.csv rows for the
+    # final model are the episodes of the constant policy a = -1, episode by episode.
+    path = RESULTS / "DDPG" / "seed-0" / "generalization.csv"
+    if not path.is_file():
+        pytest.skip(f"{path} is not there")
+    import csv
+
+    rows = [r for r in csv.DictReader(path.open()) if r["model"] == "final"]
+    want = [(r["layout"], int(r["episode"]), float(r["reward"]), int(r["steps"]), r["collided"] == "true") for r in rows]
+    assert generalization_episodes(lambda obs: -1.0) == want
