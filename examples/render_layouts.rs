@@ -80,7 +80,7 @@ fn real_main() -> anyhow::Result<()> {
                 let mut sc = Scene::new(l);
                 sc.car = Some(*pose);
                 sc.trajectory = p;
-                sc.title = Some(format!("{} ({s} steps)", l.name()));
+                sc.title = Some(format!("{}: reactive baseline, {s} steps", l.name()));
                 sc
             })
             .collect();

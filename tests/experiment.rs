@@ -3,7 +3,7 @@
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
-use runner::metrics::{GENERALIZATION_HEADER, METRICS_HEADER};
+use runner::metrics::{GENERALIZATION_HEADER_EXTRA, METRICS_HEADER};
 use runner::{Experiment, Overrides, Registry, RunOptions, RunStatus, config, run_experiment, write_report};
 
 use crate::{run, run_dirs, tmp, valid, without_wall};
@@ -44,9 +44,18 @@ fn quick_2d_end_to_end() {
         let steps: Vec<u64> = lines.map(|l| l.split(',').next().unwrap().parse().unwrap()).collect();
         assert_eq!(steps, [200, 400, 600]);
         let g = std::fs::read_to_string(run_dir.join("generalization.csv")).unwrap();
-        assert_eq!(g.lines().next(), Some(GENERALIZATION_HEADER));
+        assert_eq!(g.lines().next(), Some(GENERALIZATION_HEADER_EXTRA));
         // final + best × 10 layouts × 1 episode.
         assert_eq!(g.lines().count(), 1 + 2 * 10);
+        // The car moves `speed` = 3 px in a straight line every step, so the path is 3 px × steps;
+        // it never gets farther from the start than it drove.
+        for row in g.lines().skip(1) {
+            let c: Vec<&str> = row.split(',').collect();
+            let (steps, path, far): (f64, f64, f64) =
+                (c[4].parse().unwrap(), c[6].parse().unwrap(), c[7].parse().unwrap());
+            assert!((path - 3.0 * steps).abs() < 1e-6 * path.max(1.0), "{row}");
+            assert!(far <= path + 1e-9 && c[8].parse::<u64>().unwrap() >= 1, "{row}");
+        }
         assert!(run_dir.join("final/agent").is_dir() && run_dir.join("best/agent").is_dir());
         assert!(!run_dir.join(runner::CHECKPOINT).exists(), "finished runs drop their checkpoint");
     }

@@ -9,6 +9,7 @@ pub mod paper;
 pub mod plot;
 pub mod spec;
 pub mod stats;
+pub mod sweep;
 
 use std::path::{Path, PathBuf};
 

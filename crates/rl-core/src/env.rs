@@ -44,6 +44,11 @@ pub trait Env: Persist + Send {
     /// # Errors
     /// A malformed action (wrong length, NaN), no episode running, or a backend failure.
     fn step(&mut self, action: &[Real]) -> Result<Step, EnvError>;
+    /// Where the agent is in the world's own units (sim2d: pixels), for trajectory metrics such as
+    /// path length; `None` (the default) where the environment has no such plane.
+    fn position(&self) -> Option<[f64; 2]> {
+        None
+    }
 }
 
 /// Checks an action's length and that it has no NaN, clipping other values into [-1, 1]; returns

@@ -96,6 +96,12 @@ impl Experiment {
         if !valid_name(&self.name) {
             return bad("name", name_problem(&self.name));
         }
+        if self.sweep.is_some() {
+            return bad(
+                "sweep",
+                "this file is a sweep: load it with runner::study::load (as `artpilot run` does)",
+            );
+        }
         if self.seeds.is_empty() {
             return bad("seeds", "must list at least one seed");
         }

@@ -5,8 +5,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::locate;
 use crate::{ConfigError, FieldError, Registry, ValidExperiment};
+use toml_keys::locate;
 
 /// One experiment: an environment, a training budget, an evaluation cadence, the agent and the arms.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -35,6 +35,10 @@ pub struct Experiment {
     /// What the report compares with.
     #[serde(default)]
     pub report: ReportConfig,
+    /// `[sweep]`, as written: [`crate::study::load`] expands it into one experiment per point and
+    /// removes it; a single experiment with a sweep left in it does not pass its check.
+    #[serde(default, skip_serializing)]
+    pub sweep: Option<toml::Value>,
     /// The folder of the config file: relative paths in the config resolve against it (not
     /// serialised; empty for a config that did not come from a file).
     #[serde(skip)]
@@ -199,6 +203,18 @@ pub fn parse(
     overrides: &Overrides,
     registry: &Registry,
 ) -> Result<ValidExperiment, ConfigError> {
+    parse_with(text, path, overrides, registry, |_| {})
+}
+
+/// [`parse`], with `edit` applied to the experiment before its check (the study loader drops the
+/// `[sweep]` there).
+pub(crate) fn parse_with(
+    text: &str,
+    path: &Path,
+    overrides: &Overrides,
+    registry: &Registry,
+    edit: impl FnOnce(&mut Experiment),
+) -> Result<ValidExperiment, ConfigError> {
     let mut exp: Experiment = toml::from_str(text).map_err(|e| {
         let span = e.span().unwrap_or(0..0);
         let (line, column) = locate::line_col(text, span.start);
@@ -215,6 +231,7 @@ pub fn parse(
     // Absolute, so that resolved paths stay valid in a server that changes its directory (TORCS).
     let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     exp.base_dir = std::path::absolute(parent).unwrap_or_else(|_| parent.to_path_buf());
+    edit(&mut exp);
     exp.check(registry).map_err(|e| located(text, path, e))
 }
 

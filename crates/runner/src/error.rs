@@ -195,6 +195,14 @@ pub enum RunnerError {
         /// The checkpoint's failure.
         checkpoint: Box<RunnerError>,
     },
+    /// An output file cannot be written as asked (its format or folder).
+    #[error("{}: {message}", path.display())]
+    Output {
+        /// The file asked for.
+        path: PathBuf,
+        /// What is wrong and what to do.
+        message: String,
+    },
     /// A run directory holds results of a different configuration, or is otherwise unusable.
     #[error("{}: {message}", path.display())]
     RunDir {

@@ -24,6 +24,58 @@ pub struct EpisodeOutcome {
     pub collided: bool,
     /// The environment's backend failed during the episode (cut short; restarted at the next reset).
     pub backend_restart: bool,
+    /// Path length, distance and cells, where the environment reports a position.
+    pub trail: Option<TrailMetrics>,
+}
+
+/// Side length of the grid cells counted by [`TrailMetrics::cells_visited`] (world units; px).
+pub const TRAIL_CELL: f64 = 20.0;
+
+/// How far an episode went, from the environment's [`Env::position`] after the reset and after
+/// every step: tells navigating from circling.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TrailMetrics {
+    /// Sum of the straight segments between consecutive positions.
+    pub path_length: f64,
+    /// Largest straight-line distance from the position after the reset.
+    pub max_distance: f64,
+    /// Distinct [`TRAIL_CELL`]-sized grid cells (cell `⌊x/20⌋, ⌊y/20⌋`) the positions fell in.
+    pub cells_visited: u64,
+}
+
+/// Accumulates [`TrailMetrics`] one position at a time.
+#[derive(Debug, Default)]
+struct Trail {
+    start: Option<[f64; 2]>,
+    last: [f64; 2],
+    path_length: f64,
+    max_distance: f64,
+    cells: std::collections::HashSet<(i64, i64)>,
+}
+
+impl Trail {
+    fn push(&mut self, p: Option<[f64; 2]>) {
+        let Some(p) = p else { return };
+        match self.start {
+            None => self.start = Some(p),
+            Some(s) => {
+                self.path_length += (p[0] - self.last[0]).hypot(p[1] - self.last[1]);
+                self.max_distance = self.max_distance.max((p[0] - s[0]).hypot(p[1] - s[1]));
+            }
+        }
+        // Rounding towards −∞ of a finite position (saturating for absurd coordinates).
+        #[allow(clippy::cast_possible_truncation)]
+        self.cells.insert(((p[0] / TRAIL_CELL).floor() as i64, (p[1] / TRAIL_CELL).floor() as i64));
+        self.last = p;
+    }
+
+    fn metrics(&self) -> Option<TrailMetrics> {
+        self.start.map(|_| TrailMetrics {
+            path_length: self.path_length,
+            max_distance: self.max_distance,
+            cells_visited: self.cells.len() as u64,
+        })
+    }
 }
 
 /// A greedy episode longer than this is an error (an environment that never ends).
@@ -49,6 +101,8 @@ pub fn greedy_episode<E: Env + ?Sized>(
     let mut rng = stream(seed, "eval");
     let env_err = |source| RunnerError::Env(context.to_string(), source);
     let mut obs = env.reset(Some(seed)).map_err(env_err)?;
+    let mut trail = Trail::default();
+    trail.push(env.position());
     watch(env);
     let (mut reward, mut steps) = (0.0, 0u64);
     loop {
@@ -57,12 +111,14 @@ pub fn greedy_episode<E: Env + ?Sized>(
             .act(&s, Mode::Greedy, &mut rng)
             .map_err(|source| RunnerError::Agent(context.to_string(), source))?;
         let st = env.step(&a).map_err(env_err)?;
+        trail.push(env.position());
         watch(env);
         reward += st.reward;
         steps += 1;
         if st.terminated || st.truncated {
             let (collided, backend_restart) = (st.info.collision, st.info.backend_restart);
-            return Ok(EpisodeOutcome { reward, steps, collided, backend_restart });
+            let trail = trail.metrics();
+            return Ok(EpisodeOutcome { reward, steps, collided, backend_restart, trail });
         }
         if steps >= MAX_EPISODE_STEPS {
             return Err(RunnerError::EndlessEpisode { context: context.to_string(), steps });
@@ -126,9 +182,9 @@ impl Run {
                         reward: o.reward,
                         steps: o.steps,
                         collided: o.collided,
-                        path_length: None,
-                        max_distance: None,
-                        cells_visited: None,
+                        path_length: o.trail.map(|t| t.path_length),
+                        max_distance: o.trail.map(|t| t.max_distance),
+                        cells_visited: o.trail.map(|t| t.cells_visited),
                     });
                 }
             }
@@ -142,6 +198,9 @@ impl Run {
 /// # Errors
 /// A missing or malformed run.json, or an experiment that no longer checks.
 pub fn open_run(run_dir: &Path, registry: &Registry) -> Result<(RunInfo, ValidExperiment), RunnerError> {
+    if !run_dir.join("run.json").is_file() {
+        return Err(not_a_run(run_dir));
+    }
     let info = read_run_info(run_dir)?;
     let path = run_dir.join("run.json");
     let valid = info.experiment.check(registry).map_err(|e| crate::config::located("", &path, e))?;
@@ -163,6 +222,7 @@ pub fn eval_run(
     registry: &Registry,
 ) -> Result<Vec<(String, Vec<EpisodeOutcome>)>, RunnerError> {
     let (info, valid) = open_run(run_dir, registry)?;
+    check_model(run_dir, model)?;
     let envs = match layout {
         Some(name) => valid.envs().named_envs(name)?,
         None => {
@@ -193,4 +253,92 @@ pub fn eval_run(
         out.push((name, v));
     }
     Ok(out)
+}
+
+/// The runs (directories with a `run.json`) up to three levels below `dir`, relative to it, sorted.
+fn runs_below(dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    let mut level = vec![dir.to_path_buf()];
+    for _ in 0..3 {
+        let mut next = Vec::new();
+        for d in level {
+            let Ok(entries) = std::fs::read_dir(&d) else { continue };
+            for e in entries.flatten() {
+                let p = e.path();
+                if p.join("run.json").is_file() {
+                    out.push(p.strip_prefix(dir).unwrap_or(&p).to_path_buf());
+                } else if p.is_dir() {
+                    next.push(p);
+                }
+            }
+        }
+        level = next;
+    }
+    out.sort();
+    out
+}
+
+/// The error for a directory without `run.json`: what a run directory is, and the runs below it.
+fn not_a_run(dir: &Path) -> RunnerError {
+    let runs = runs_below(dir);
+    let message = if runs.is_empty() {
+        "is not a run directory (it has no run.json): give OUT/NAME/ARM/seed-K of an `artpilot run`"
+            .to_string()
+    } else {
+        let shown: Vec<String> =
+            runs.iter().take(12).map(|r| format!("  {}", dir.join(r).display())).collect();
+        let more =
+            if runs.len() > 12 { format!("\n  … and {} more", runs.len() - 12) } else { String::new() };
+        format!(
+            "is an experiment directory, not a run directory: give one of its {} run(s):\n{}{more}",
+            runs.len(),
+            shown.join("\n")
+        )
+    };
+    RunnerError::RunDir { path: dir.to_path_buf(), message }
+}
+
+/// Checks that a run directory has the saved model `model`; for a missing final model of an
+/// unfinished run, points at `--model best` when that exists.
+///
+/// # Errors
+/// [`RunnerError::RunDir`] saying what is missing and what to use instead.
+pub fn check_model(run_dir: &Path, model: Model) -> Result<(), RunnerError> {
+    if run_dir.join(model.as_str()).is_dir() {
+        return Ok(());
+    }
+    let unfinished = !run_dir.join("result.json").is_file();
+    let message = match (model, unfinished, run_dir.join("best").is_dir()) {
+        (Model::Final, true, true) => "has no final model: the run is unfinished (no result.json); the best \
+             model of its records so far is saved: use --model best"
+            .to_string(),
+        (_, true, _) => format!(
+            "has no {} model: the run is unfinished (no result.json) and has saved no model yet",
+            model.as_str()
+        ),
+        (_, false, _) => format!("has no {} model (no {}/ directory)", model.as_str(), model.as_str()),
+    };
+    Err(RunnerError::RunDir { path: run_dir.to_path_buf(), message })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Trail;
+
+    #[test]
+    fn trail_metrics_by_hand() {
+        let mut t = Trail::default();
+        assert_eq!(t.metrics(), None);
+        t.push(None);
+        assert_eq!(t.metrics(), None, "an environment without positions has no trail");
+        for p in [[1.0, 1.0], [4.0, 5.0], [4.0, 5.0], [7.0, 9.0], [-1.0, 1.0]] {
+            t.push(Some(p));
+        }
+        let m = t.metrics().unwrap();
+        // 5 + 0 + 5 + √(8² + 8²); the farthest point from (1, 1) is (7, 9), at 10; the cells are
+        // (0, 0) for the first four and (−1, 0) for the last.
+        assert!((m.path_length - (10.0 + 128f64.sqrt())).abs() < 1e-12, "{}", m.path_length);
+        assert!((m.max_distance - 10.0).abs() < 1e-12);
+        assert_eq!(m.cells_visited, 2);
+    }
 }

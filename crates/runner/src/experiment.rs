@@ -225,20 +225,37 @@ pub fn run_experiment(
     valid: &ValidExperiment,
     opts: &RunOptions<'_>,
 ) -> Result<ExperimentOutcome, RunnerError> {
-    let exp = valid.experiment();
-    let dir = exp.dir();
-    std::fs::create_dir_all(&dir).map_err(|e| RunnerError::io(&dir, e))?;
-    let text = toml::to_string(valid.resolved())
-        .map_err(|e| RunnerError::Results { path: dir.join("experiment.toml"), message: e.to_string() })?;
-    rl_core::io::write_atomic(&dir.join("experiment.toml"), text.as_bytes())
-        .map_err(|e| RunnerError::io(dir.join("experiment.toml"), e))?;
-    crate::spec::report_spec(valid)?.write(&dir)?;
-    let all = plans(exp);
+    run_experiments(&[valid], &valid.experiment().dir(), opts)
+}
+
+/// Runs every (point × arm × seed) of a study (one experiment, or a sweep's points) on one pool of
+/// `opts.jobs` threads; `dir` is the study's directory (for messages and the outcome).
+///
+/// # Errors
+/// An unfinished run without `opts.resume`; the first run error (after every other run has
+/// finished or stopped).
+pub fn run_experiments(
+    exps: &[&ValidExperiment],
+    dir: &Path,
+    opts: &RunOptions<'_>,
+) -> Result<ExperimentOutcome, RunnerError> {
+    let dir = dir.to_path_buf();
+    let mut all = Vec::new();
+    for (i, valid) in exps.iter().enumerate() {
+        let edir = valid.experiment().dir();
+        std::fs::create_dir_all(&edir).map_err(|e| RunnerError::io(&edir, e))?;
+        let toml_path = edir.join("experiment.toml");
+        let text = toml::to_string(valid.resolved())
+            .map_err(|e| RunnerError::Results { path: toml_path.clone(), message: e.to_string() })?;
+        rl_core::io::write_atomic(&toml_path, text.as_bytes()).map_err(|e| RunnerError::io(&toml_path, e))?;
+        crate::spec::report_spec(valid)?.write(&edir)?;
+        all.extend(plans(valid.experiment()).into_iter().map(|p| (i, p)));
+    }
     if !opts.resume {
         let unfinished: Vec<String> = all
             .iter()
-            .filter(|p| p.dir.join(CHECKPOINT).exists() && !p.dir.join("result.json").exists())
-            .map(|p| p.dir.display().to_string())
+            .filter(|(_, p)| p.dir.join(CHECKPOINT).exists() && !p.dir.join("result.json").exists())
+            .map(|(_, p)| p.dir.display().to_string())
             .collect();
         if !unfinished.is_empty() {
             return Err(RunnerError::RunDir {
@@ -251,6 +268,10 @@ pub fn run_experiment(
             });
         }
     }
+    // Runs of a sweep are labelled POINT/ARM/seed-K.
+    let label = |i: usize, p: &RunPlan| {
+        if exps.len() > 1 { format!("{}/{}", exps[i].experiment().name, p.label()) } else { p.label() }
+    };
     let next = AtomicUsize::new(0);
     let results: Mutex<Vec<Option<Result<RunStatus, RunnerError>>>> =
         Mutex::new((0..all.len()).map(|_| None).collect());
@@ -258,7 +279,7 @@ pub fn run_experiment(
     let failed = AtomicBool::new(false);
     std::thread::scope(|s| {
         for job in 0..opts.jobs.max(1).min(all.len()) {
-            let (next, all, results, bars, failed) = (&next, &all, &results, &bars, &failed);
+            let (next, all, results, bars, failed, label) = (&next, &all, &results, &bars, &failed, &label);
             s.spawn(move || {
                 crate::job::set_job(job);
                 loop {
@@ -266,10 +287,11 @@ pub fn run_experiment(
                     if i >= all.len() || opts.stop.load(Ordering::Relaxed) {
                         break;
                     }
-                    let plan = all[i].clone();
-                    let bar = bars.start(&plan.label(), plan.steps);
-                    let (label, run_dir, steps) = (plan.label(), plan.dir.clone(), plan.steps);
-                    let r = execute_run(valid, plan, opts, &|step| bar.set(step));
+                    let (e, plan) = all[i].clone();
+                    let label = label(e, &plan);
+                    let bar = bars.start(&label, plan.steps);
+                    let (run_dir, steps) = (plan.dir.clone(), plan.steps);
+                    let r = execute_run(exps[e], plan, opts, &|step| bar.set(step));
                     if let Ok(RunStatus::Finished) = &r
                         && let Ok(Some(res)) = read_result(&run_dir)
                     {
@@ -298,7 +320,7 @@ pub fn run_experiment(
     let results = results.into_inner().unwrap_or_default();
     let mut runs = Vec::new();
     let mut first_err = None;
-    for (plan, r) in all.into_iter().zip(results) {
+    for ((_, plan), r) in all.into_iter().zip(results) {
         match r {
             Some(Ok(st)) => runs.push((plan, st)),
             Some(Err(e)) => {

@@ -10,11 +10,11 @@ pub mod evaluate;
 pub mod experiment;
 mod factory;
 mod job;
-mod locate;
 mod progress;
 pub mod record;
 mod registry;
 pub mod spec;
+pub mod study;
 pub mod train;
 
 /// The per-run result files `metrics.csv` and `generalization.csv` (the `report` crate's formats).
@@ -31,4 +31,5 @@ pub use factory::{EnvContext, EnvFactory, EnvFacts, Factory, NamedEnvs};
 pub use registry::{AgentBuilder, Registry};
 pub use report::Report;
 pub use spec::write_report;
+pub use study::Study;
 pub use train::{Outcome, Run, RunPlan};

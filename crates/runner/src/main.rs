@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Parser, Subcommand};
 use runner::metrics::Model;
-use runner::{Overrides, Registry, RunOptions, RunStatus, config};
+use runner::{Overrides, Registry, RunOptions, RunStatus};
 
 /// `println!` that ignores a closed stdout (e.g. `artpilot run … | head`) instead of panicking.
 macro_rules! outln {
@@ -157,8 +157,8 @@ fn check_flags(config: &std::path::Path, seeds: Option<usize>, steps: Option<u64
         anyhow::bail!("--steps 0: must be at least 1");
     }
     if let Some(n) = seeds {
-        let valid = config::load(config, &Overrides::default(), &Registry::default())?;
-        let all = valid.experiment();
+        let study = runner::study::load(config, &Overrides::default(), &Registry::default())?;
+        let all = study.experiments[0].experiment();
         if n > all.seeds.len() {
             anyhow::bail!(
                 "--seeds {n}: {} lists only {} seed(s) ({:?}); use --seeds {} or fewer",
@@ -192,9 +192,8 @@ fn main() -> ExitCode {
 fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Check { config, runnable } => {
-            let valid = config::load(&config, &Overrides::default(), &Registry::default())?;
-            let exp = valid.experiment();
-            let problems = valid.envs().not_runnable();
+            let study = runner::study::load(&config, &Overrides::default(), &Registry::default())?;
+            let problems = study.not_runnable();
             for p in &problems {
                 outln!("{}: {p}", config.display());
             }
@@ -206,37 +205,47 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 );
                 return Ok(ExitCode::from(2));
             }
+            let exp = study.experiments[0].experiment();
+            let what = match &study.sweep {
+                Some(s) => {
+                    for (i, p) in s.points.iter().enumerate() {
+                        let set: Vec<String> = p.settings.iter().map(|(k, v)| format!("{k} = {v}")).collect();
+                        outln!("point {}: {} ({})", i + 1, p.name, set.join(", "));
+                    }
+                    format!("sweep {:?}: {} points ×", s.name, s.points.len())
+                }
+                None => format!("experiment {:?}:", exp.name),
+            };
             outln!(
-                "{}: ok — experiment {:?}: {} arms × {} seeds × {} steps, records every {} steps, output {}",
+                "{}: ok — {what} {} arms × {} seeds × {} steps, records every {} steps, output {}",
                 config.display(),
-                exp.name,
                 exp.arms.len(),
                 exp.seeds.len(),
                 exp.train.steps,
                 exp.eval.every,
-                exp.dir().display()
+                study.dir.display()
             );
             Ok(ExitCode::SUCCESS)
         }
         Command::Run { config, out, jobs, seeds, steps, resume, quiet, stop_at_step } => {
             check_flags(&config, seeds, steps)?;
             let out_flag = out.clone();
-            let valid = config::load(&config, &Overrides { seeds, steps, out }, &Registry::default())?;
-            let exp = valid.experiment();
+            let study = runner::study::load(&config, &Overrides { seeds, steps, out }, &Registry::default())?;
+            let exp = study.experiments[0].experiment();
             let inv = Invocation { seeds, steps };
-            let inv_path = exp.dir().join("invocation.json");
+            let inv_path = study.dir.join("invocation.json");
             if resume && let Ok(text) = std::fs::read_to_string(&inv_path) {
                 let before: Invocation = serde_json::from_str(&text)
                     .map_err(|e| anyhow::anyhow!("{}: {e}", inv_path.display()))?;
                 if before != inv {
                     anyhow::bail!(
                         "{} was started with other flags; continue it with: {}",
-                        exp.dir().display(),
+                        study.dir.display(),
                         resume_command(&config, out_flag.as_deref(), &before, jobs)
                     );
                 }
             }
-            let problems = valid.envs().not_runnable();
+            let problems = study.not_runnable();
             if !problems.is_empty() {
                 for p in &problems {
                     eprintln!("{}: {p}", config.display());
@@ -254,21 +263,24 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 eprintln!("\nstopping: every run checkpoints at its next step (Ctrl-C again to quit now)");
             })
             .map_err(|e| anyhow::anyhow!("installing the Ctrl-C handler: {e}"))?;
+            let what = match &study.sweep {
+                Some(s) => format!("sweep {}: {} points ×", s.name, s.points.len()),
+                None => format!("experiment {}:", exp.name),
+            };
             eprintln!(
-                "experiment {}: {} arms × {} seeds × {} steps on {} threads → {}",
-                exp.name,
+                "{what} {} arms × {} seeds × {} steps on {} threads → {}",
                 exp.arms.len(),
                 exp.seeds.len(),
                 exp.train.steps,
                 jobs,
-                exp.dir().display()
+                study.dir.display()
             );
-            std::fs::create_dir_all(exp.dir())?;
+            std::fs::create_dir_all(&study.dir)?;
             let text = serde_json::to_string_pretty(&inv)? + "\n";
             rl_core::io::write_atomic(&inv_path, text.as_bytes())?;
             let started = std::time::Instant::now();
             let opts = RunOptions { jobs, resume, stop: &STOP, stop_at: stop_at_step, progress: !quiet };
-            let outcome = runner::run_experiment(&valid, &opts)?;
+            let outcome = study.run(&opts)?;
             outln!(
                 "runs: {} trained, {} skipped (already finished), {} interrupted, {} not started in {:.1} s",
                 outcome.count(RunStatus::Finished),
@@ -285,8 +297,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 );
                 return Ok(ExitCode::from(130));
             }
-            let (r, files) = runner::write_report(&valid)?;
-            outln!("{}", report::console_summary(&r, &files));
+            outln!("{}", study.write_reports()?);
             Ok(ExitCode::SUCCESS)
         }
         Command::Report { dir, config } => {
@@ -295,6 +306,11 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                     "wrote {}",
                     runner::spec::write_spec_from_config(&dir, &c, &Registry::default())?.display()
                 );
+            }
+            if report::sweep::SweepSpec::read(&dir)?.is_some() {
+                let (r, files) = report::sweep::sweep_report_dir(&dir)?;
+                outln!("{}", report::sweep::sweep_console(&r, &files));
+                return Ok(ExitCode::SUCCESS);
             }
             let (r, files) = report::report_dir(&dir)?;
             outln!("{}", report::console_summary(&r, &files));

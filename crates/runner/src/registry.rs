@@ -12,7 +12,9 @@ use serde::Serialize;
 use serde::de::DeserializeOwned;
 
 use crate::factory::{EnvContext, EnvFactory};
-use crate::{BuildError, FieldError, RunnerError, locate};
+use toml_keys::locate;
+
+use crate::{BuildError, FieldError, RunnerError};
 
 /// A checked agent section: builds fresh agents of given state and action lengths from an init stream.
 pub type AgentBuilder =

@@ -209,6 +209,11 @@ impl Env for Sim2d {
             info: StepInfo { collision: terminated, action_clipped: clipped, backend_restart: false },
         })
     }
+
+    /// The car's centre, in pixels.
+    fn position(&self) -> Option<[f64; 2]> {
+        Some([self.pose.x, self.pose.y])
+    }
 }
 
 impl rl_core::Persist for Sim2d {

@@ -68,6 +68,12 @@ pub enum LayoutError {
         /// Number of members.
         count: usize,
     },
+    /// The same layout twice in one list of generalization layouts.
+    #[error("layout {name:?} appears twice in the list (a family adds all its members)")]
+    Duplicate {
+        /// The repeated layout.
+        name: String,
+    },
     /// A family with no members.
     #[error("layout family {name:?} has no members")]
     EmptyFamily {

@@ -273,7 +273,7 @@ impl LayoutRef {
 }
 
 /// The layouts of the generalization test in a config: a name (a family, a single layout or
-/// `FAMILY:k`) or a list of layout names and inline tables.
+/// `FAMILY:k`) or a list of such names (families add all their members) and inline tables.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 #[serde(untagged)]
 pub enum FamilyRef {
@@ -297,12 +297,21 @@ impl FamilyRef {
     pub fn build(&self) -> Result<Vec<Layout>, LayoutError> {
         let v = match self {
             Self::Name(n) => layout_set(n)?,
-            Self::List(l) => l
-                .iter()
-                .enumerate()
-                .map(|(i, r)| r.build(&format!("custom:{}", i + 1)))
-                .collect::<Result<_, _>>()?,
+            // A name in the list is anything `layout_set` takes: a family adds all its members.
+            Self::List(l) => {
+                let mut v = Vec::new();
+                for (i, r) in l.iter().enumerate() {
+                    match r {
+                        LayoutRef::Name(n) => v.extend(layout_set(n)?),
+                        LayoutRef::Spec(s) => v.push(s.build(&format!("custom:{}", i + 1))?),
+                    }
+                }
+                v
+            }
         };
+        if let Some(dup) = v.iter().enumerate().find(|(i, l)| v[..*i].iter().any(|m| m.name() == l.name())) {
+            return Err(LayoutError::Duplicate { name: dup.1.name().to_string() });
+        }
         if v.is_empty() {
             return Err(LayoutError::EmptyFamily { name: "generalization".to_string() });
         }

@@ -138,3 +138,24 @@ fn generator_parameter_errors() {
     let spec = LayoutSpec::Rects(vec![Rect { x: -1.0, y: 0.0, w: 5.0, h: 5.0 }]);
     assert!(matches!(spec.build("x"), Err(LayoutError::ObstacleOutsideField { index: 0, .. })));
 }
+
+#[test]
+fn a_list_of_families_adds_every_member_in_order() {
+    let cfg: Sim2dConfig =
+        toml::from_str("generalization = [\"generalization\", \"generalization-dense:3\", \"training\"]")
+            .unwrap();
+    let valid = cfg.check().unwrap();
+    let names: Vec<String> = valid.generalization_layouts().iter().map(|l| l.name().to_string()).collect();
+    let mut want: Vec<String> = (1..=10).map(|k| format!("generalization:{k}")).collect();
+    want.push("generalization-dense:3".into());
+    want.push("training".into());
+    assert_eq!(names, want);
+    // The members are the built-in ones, not copies under other names.
+    let dense = layout_family("generalization-dense").unwrap();
+    assert_eq!(valid.generalization_layouts()[10], dense[2]);
+    // A layout twice is an error naming it.
+    let twice: Sim2dConfig =
+        toml::from_str("generalization = [\"generalization\", \"generalization:4\"]").unwrap();
+    let e = twice.check().unwrap_err().to_string();
+    assert!(e.contains("\"generalization:4\" appears twice"), "{e}");
+}

@@ -40,7 +40,24 @@ pub fn curves(
     note: &str,
     series: &[Series],
 ) -> Result<Vec<PathBuf>, ReportError> {
-    both(stem, SIZE, |a| draw(a, title, y_label, note, series), |a| draw(a, title, y_label, note, series))
+    curves_over(stem, title, ("training step", None), y_label, note, series)
+}
+
+/// [`curves`] against another x axis: `x` is its label and, for an axis of whole numbers
+/// `1..=n` (sweep points), `Some(n)` (the series' `steps` are the x values).
+///
+/// # Errors
+/// Drawing or I/O failures.
+pub fn curves_over(
+    stem: &Path,
+    title: &str,
+    x: (&str, Option<usize>),
+    y_label: &str,
+    note: &str,
+    series: &[Series],
+) -> Result<Vec<PathBuf>, ReportError> {
+    let labels = (x, y_label);
+    both(stem, SIZE, |a| draw(a, title, labels, note, series), |a| draw(a, title, labels, note, series))
 }
 
 fn points(s: &Series, v: &[f64]) -> Vec<(f64, f64)> {
@@ -50,7 +67,7 @@ fn points(s: &Series, v: &[f64]) -> Vec<(f64, f64)> {
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     title: &str,
-    y_label: &str,
+    ((x_label, whole), y_label): ((&str, Option<usize>), &str),
     note: &str,
     series: &[Series],
 ) -> Result<(), String> {
@@ -61,7 +78,10 @@ fn draw<DB: DrawingBackend>(
     let (plot, side) = upper.split_horizontally(w.saturating_sub(LEGEND_WIDTH));
     let xs = series.iter().flat_map(|s| s.steps.iter().copied());
     let ys = series.iter().flat_map(|s| s.low.iter().chain(&s.high).chain(&s.mean).copied());
-    let (x0, x1) = bounds(xs, 0.0);
+    let (x0, x1) = match whole {
+        Some(n) => (0.5, n as f64 + 0.5),
+        None => bounds(xs, 0.0),
+    };
     let (y0, y1) = bounds(ys, 0.05);
     let mut chart = ChartBuilder::on(&plot)
         .margin(12)
@@ -70,9 +90,11 @@ fn draw<DB: DrawingBackend>(
         .y_label_area_size(76)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(err)?;
-    chart
-        .configure_mesh()
-        .x_desc("training step")
+    let mut mesh = chart.configure_mesh();
+    if let Some(n) = whole {
+        mesh.x_labels(n + 1);
+    }
+    mesh.x_desc(x_label)
         .y_desc(y_label)
         .label_style(("sans-serif", 14))
         .light_line_style(BLACK.mix(0.04))

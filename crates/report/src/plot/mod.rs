@@ -13,7 +13,7 @@ use std::sync::Once;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
-pub use curves::{Series, curves};
+pub use curves::{Series, curves, curves_over};
 pub use generalization::{Bars, Dots, generalization_bars, generalization_summary};
 
 use crate::ReportError;

@@ -119,6 +119,7 @@ pub fn render_run(
     out: &Path,
 ) -> Result<(f64, u64, bool), RunnerError> {
     let (info, valid) = crate::evaluate::open_run(run_dir, &Registry::default())?;
+    crate::evaluate::check_model(run_dir, model)?;
     let exp = valid.experiment();
     let wrong = || BuildError::WrongEnv {
         command: "render",
@@ -126,6 +127,18 @@ pub fn render_run(
         found: exp.env_tag().unwrap_or("").into(),
     };
     let c: Sim2dConfig = exp.env_section("sim2d").ok().flatten().ok_or_else(wrong)?;
+    let bad_output = |message: String| RunnerError::Output { path: out.to_path_buf(), message };
+    let png = match out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("png") => true,
+        Some("svg") => false,
+        Some(other) => return Err(bad_output(format!("unknown image format .{other}: use .svg or .png"))),
+        None => return Err(bad_output("has no extension: name a .svg or .png file".into())),
+    };
+    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty())
+        && !parent.is_dir()
+    {
+        return Err(bad_output(format!("the folder {} does not exist", parent.display())));
+    }
     let cfg = c.check().map_err(|e| BuildError::component("env.sim2d", e))?;
     let layout = layout.unwrap_or(cfg.layout().name()).to_string();
     let mut env = sim_on(&cfg, &layout)?;
@@ -151,11 +164,14 @@ pub fn render_run(
     scene.trajectory = &traj;
     scene.sensor_range = cfg.physics().sensor_range();
     let collision = if o.collided { ", collision" } else { "" };
-    scene.title = Some(format!("{} model, {layout}: {} steps{collision}", model.as_str(), o.steps));
-    let r = match out.extension().and_then(|e| e.to_str()) {
-        Some("png") => sim2d::render_png(out, &[scene], 1),
-        _ => sim2d::render_svg(out, &[scene], 1),
-    };
-    r.map_err(|e| BuildError::component("render", e))?;
+    scene.title = Some(format!(
+        "{} seed {}, {} model, layout {layout}, episode seed {seed}: {} steps{collision}",
+        info.plan.arm_name,
+        info.plan.seed,
+        model.as_str(),
+        o.steps
+    ));
+    let r = if png { sim2d::render_png(out, &[scene], 1) } else { sim2d::render_svg(out, &[scene], 1) };
+    r.map_err(|e| bad_output(e.to_string()))?;
     Ok((o.reward, o.steps, o.collided))
 }

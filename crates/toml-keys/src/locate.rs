@@ -6,7 +6,7 @@ use toml::de::{DeTable, DeValue};
 
 /// One step of a key path.
 #[derive(Clone, Debug, PartialEq, Eq)]
-pub(crate) enum Seg {
+pub enum Seg {
     /// A table key.
     Key(String),
     /// An array index.
@@ -14,7 +14,7 @@ pub(crate) enum Seg {
 }
 
 /// Formats a path as `a.b[2].c`.
-pub(crate) fn dotted(path: &[Seg]) -> String {
+pub fn dotted(path: &[Seg]) -> String {
     let mut s = String::new();
     for seg in path {
         match seg {
@@ -31,7 +31,7 @@ pub(crate) fn dotted(path: &[Seg]) -> String {
 }
 
 /// Builds a path from a dotted string with `[i]` indices (`arms[1].clusterer`).
-pub(crate) fn parse_path(s: &str) -> Vec<Seg> {
+pub fn parse_path(s: &str) -> Vec<Seg> {
     let mut out = Vec::new();
     for part in s.split('.') {
         let mut rest = part;
@@ -55,7 +55,7 @@ pub(crate) fn parse_path(s: &str) -> Vec<Seg> {
 }
 
 /// 1-based line and column (in characters) of byte `offset`.
-pub(crate) fn line_col(text: &str, offset: usize) -> (usize, usize) {
+pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
     let offset = offset.min(text.len());
     let before = &text[..floor_char(text, offset)];
     let line = before.matches('\n').count() + 1;
@@ -71,7 +71,7 @@ fn floor_char(text: &str, mut i: usize) -> usize {
 }
 
 /// The line containing `offset` with a caret under it, prefixed by a newline.
-pub(crate) fn snippet(text: &str, span: Range<usize>) -> String {
+pub fn snippet(text: &str, span: Range<usize>) -> String {
     let (line, col) = line_col(text, span.start);
     let Some(src) = text.lines().nth(line - 1) else { return String::new() };
     let width = text[floor_char(text, span.start)..floor_char(text, span.end.min(text.len()))]
@@ -84,7 +84,7 @@ pub(crate) fn snippet(text: &str, span: Range<usize>) -> String {
 
 /// The dotted key path of the deepest key or value that contains (or, for tables defined by
 /// headers, precedes) `offset`.
-pub(crate) fn path_at(text: &str, offset: usize) -> Vec<Seg> {
+pub fn path_at(text: &str, offset: usize) -> Vec<Seg> {
     let Ok(doc) = DeTable::parse(text) else { return Vec::new() };
     let mut path = Vec::new();
     walk_table(doc.get_ref(), offset, &mut path);
@@ -158,7 +158,7 @@ fn walk_value(v: &DeValue<'_>, offset: usize, path: &mut Vec<Seg>) {
 }
 
 /// The span of the key at `path` (of the array element for a trailing index); `None` if absent.
-pub(crate) fn span_of(text: &str, path: &[Seg]) -> Option<Range<usize>> {
+pub fn span_of(text: &str, path: &[Seg]) -> Option<Range<usize>> {
     let doc = DeTable::parse(text).ok()?;
     let table: &DeTable<'_> = doc.get_ref();
     let mut span = None;

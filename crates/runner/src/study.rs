@@ -1,0 +1,203 @@
+//! A study: one experiment, or every point of a `[sweep]`, each point a complete experiment in
+//! `<output>/<name>/<point>/`, loaded and checked from one file.
+
+use std::path::{Path, PathBuf};
+
+use report::sweep::{PointSpec, Select, SweepSpec};
+use toml_keys::{Setting, Sweep, SweepError, line_col};
+
+use crate::config::{self, Experiment};
+use crate::{ConfigError, Overrides, Registry, ValidExperiment};
+
+/// What one file describes, checked.
+#[derive(Debug)]
+pub struct Study {
+    /// One experiment per sweep point, in order (a single one without `[sweep]`).
+    pub experiments: Vec<ValidExperiment>,
+    /// The sweep, if the file has one.
+    pub sweep: Option<SweepSpec>,
+    /// `<output>/<name>`: the experiment's directory, or the sweep's (its points are inside).
+    pub dir: PathBuf,
+}
+
+impl Study {
+    /// The directory of a run given as `[POINT/]ARM/seed-K` relative to [`Study::dir`].
+    pub fn experiment_of(&self, point: Option<&str>) -> Option<&ValidExperiment> {
+        match (&self.sweep, point) {
+            (None, None) => self.experiments.first(),
+            (Some(_), Some(p)) => self.experiments.iter().find(|v| v.experiment().name == p),
+            _ => None,
+        }
+    }
+}
+
+/// Reads and checks an experiment file, expanding its `[sweep]` if it has one.
+///
+/// # Errors
+/// [`ConfigError`] naming the file, line, key and what is allowed; for a sweep point, the line of
+/// the setting at fault and its key and value.
+pub fn load(path: &Path, overrides: &Overrides, registry: &Registry) -> Result<Study, ConfigError> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|source| ConfigError::Read { path: path.to_path_buf(), source })?;
+    parse(&text, path, overrides, registry)
+}
+
+fn at(
+    text: &str,
+    path: &Path,
+    origin: &str,
+    span: Option<std::ops::Range<usize>>,
+    message: String,
+) -> ConfigError {
+    let (line, column) = span.map_or((0, 0), |s| line_col(text, s.start));
+    ConfigError::Invalid { path: path.to_path_buf(), line, column, key: origin.to_string(), message }
+}
+
+fn sweep_error(text: &str, path: &Path, e: SweepError) -> ConfigError {
+    at(text, path, &e.origin, e.span, e.message)
+}
+
+/// [`load`] on text (`path` names it in messages; relative paths resolve against its folder).
+///
+/// # Errors
+/// As [`load`].
+pub fn parse(
+    text: &str,
+    path: &Path,
+    overrides: &Overrides,
+    registry: &Registry,
+) -> Result<Study, ConfigError> {
+    let mut doc: toml::Table = match text.parse() {
+        Ok(d) => d,
+        // A syntax error: the single-experiment parser places it.
+        Err(_) => return config::parse(text, path, overrides, registry).map(single),
+    };
+    let Some(sweep) = Sweep::take(&mut doc, text).map_err(|e| sweep_error(text, path, e))? else {
+        return config::parse(text, path, overrides, registry).map(single);
+    };
+    // The file without its sweep must be a valid experiment itself: its errors are placed as usual.
+    let base = config::parse_with(text, path, overrides, registry, |e| e.sweep = None)?;
+    let base_exp = base.experiment().clone();
+    let dir = base_exp.dir();
+    let select = match &sweep.select {
+        None => Select::default(),
+        Some((t, span)) => {
+            let s: Select = toml::Value::Table(t.clone()).try_into().map_err(|e: toml::de::Error| {
+                at(text, path, "sweep.select", span.clone(), e.message().to_string())
+            })?;
+            let Select::LastKMean { k } = s;
+            if k == 0 {
+                return Err(at(text, path, "sweep.select.k", span.clone(), "must be at least 1".into()));
+            }
+            s
+        }
+    };
+    let points = sweep.points().map_err(|e| sweep_error(text, path, e))?;
+    let point_exp = |settings: &[&Setting]| -> Result<Experiment, (String, String)> {
+        let mut t = doc.clone();
+        for s in settings {
+            toml_keys::set(&mut t, &s.key, s.value.clone()).map_err(|m| (s.origin.clone(), m))?;
+        }
+        let mut exp: Experiment = toml::Value::Table(t)
+            .try_into()
+            .map_err(|e: toml::de::Error| (settings[0].origin.clone(), e.message().to_string()))?;
+        exp.apply(&Overrides { out: None, ..overrides.clone() });
+        exp.base_dir.clone_from(&base_exp.base_dir);
+        exp.output.clone_from(&dir);
+        Ok(exp)
+    };
+    let mut experiments = Vec::new();
+    let mut checked = std::collections::BTreeSet::new();
+    for p in &points {
+        // Each setting alone first, so that an error names the setting that causes it.
+        for s in &p.settings {
+            if !checked.insert(s.origin.clone()) {
+                continue;
+            }
+            let fail = |m: String| {
+                at(text, path, &s.origin, s.span.clone(), format!("{} = {}: {m}", s.key, s.value))
+            };
+            let mut exp = point_exp(&[s]).map_err(|(_, m)| fail(m))?;
+            exp.name.clone_from(&p.name);
+            exp.check(registry).map_err(|e| fail(format!("{}: {}", e.key, e.message)))?;
+        }
+        let all: Vec<&Setting> = p.settings.iter().collect();
+        let first = &p.settings[0];
+        let fail =
+            |m: String| at(text, path, &first.origin, first.span.clone(), format!("point {}: {m}", p.name));
+        let mut exp = point_exp(&all).map_err(|(_, m)| fail(m))?;
+        exp.name.clone_from(&p.name);
+        let valid = exp.check(registry).map_err(|e| fail(format!("{}: {}", e.key, e.message)))?;
+        let arms: Vec<&str> = valid.experiment().arms.iter().map(|a| a.name.as_str()).collect();
+        let base_arms: Vec<&str> = base_exp.arms.iter().map(|a| a.name.as_str()).collect();
+        if arms != base_arms || valid.experiment().seeds != base_exp.seeds {
+            return Err(fail("a point may not change the arms' names or the seeds".into()));
+        }
+        experiments.push(valid);
+    }
+    let spec = SweepSpec {
+        name: base_exp.name.clone(),
+        select,
+        arms: base_exp.arms.iter().map(|a| a.name.clone()).collect(),
+        seeds: base_exp.seeds.clone(),
+        points: points
+            .iter()
+            .map(|p| PointSpec {
+                name: p.name.clone(),
+                settings: p.settings.iter().map(|s| (s.key.clone(), s.value.to_string())).collect(),
+            })
+            .collect(),
+    };
+    Ok(Study { experiments, sweep: Some(spec), dir })
+}
+
+fn single(v: ValidExperiment) -> Study {
+    let dir = v.experiment().dir();
+    Study { experiments: vec![v], sweep: None, dir }
+}
+
+impl Study {
+    /// Runs every (point ×) arm × seed on one pool (see [`crate::experiment::run_experiments`]);
+    /// a sweep first writes its `sweep-spec.json`, so that `artpilot report` works on a partial run.
+    ///
+    /// # Errors
+    /// As [`crate::experiment::run_experiments`], or I/O.
+    pub fn run(&self, opts: &crate::RunOptions<'_>) -> Result<crate::ExperimentOutcome, crate::RunnerError> {
+        if let Some(s) = &self.sweep {
+            std::fs::create_dir_all(&self.dir).map_err(|e| crate::RunnerError::io(&self.dir, e))?;
+            s.write(&self.dir)?;
+        }
+        let refs: Vec<&ValidExperiment> = self.experiments.iter().collect();
+        crate::experiment::run_experiments(&refs, &self.dir, opts)
+    }
+
+    /// Writes every experiment's report (and the sweep's); returns what the console shows.
+    ///
+    /// # Errors
+    /// Missing results, I/O or drawing failures.
+    pub fn write_reports(&self) -> Result<String, crate::RunnerError> {
+        let Some(spec) = &self.sweep else {
+            let (r, files) = crate::write_report(&self.experiments[0])?;
+            return Ok(report::console_summary(&r, &files));
+        };
+        for v in &self.experiments {
+            crate::write_report(v)?;
+        }
+        let (r, files) = report::sweep::write_sweep_report(&self.dir, spec)?;
+        Ok(report::sweep::sweep_console(&r, &files))
+    }
+
+    /// Every experiment's environments' reasons not to run here, without repeats.
+    pub fn not_runnable(&self) -> Vec<String> {
+        let mut out: Vec<String> = Vec::new();
+        for v in &self.experiments {
+            for p in v.envs().not_runnable() {
+                let p = p.to_string();
+                if !out.contains(&p) {
+                    out.push(p);
+                }
+            }
+        }
+        out
+    }
+}
