@@ -9,7 +9,12 @@
 #   4. a 2-task array of long tasks: scancel one running task, check it is
 #      CANCELLED and its process gone, requeue it and check it runs again
 #      with SLURM_RESTART_COUNT=1
-#   5. stop the cluster (only if this script started it), check it is down
+#   5. artpilot submit: configs/quick-2d.toml and a 2-point sweep through Slurm,
+#      byte for byte equal to local `artpilot run`s (metrics.csv but its wall
+#      time, generalization.csv, the final model); a second submit while tasks
+#      are queued is refused; one task cancelled mid-run (it checkpoints on
+#      SIGTERM) and the experiment resubmitted finishes with the same bytes
+#   6. stop the cluster (only if this script started it), check it is down
 #
 # Exits 0 and prints "N passed, 0 failed" when all is well; on the first
 # failure prints the reason with the job's and daemons' state, cleans up and
@@ -26,7 +31,9 @@ DIR=${ARTPILOT_SLURM_DIR:-/tmp/artpilot-slurm}
 T_START=$(date +%s%N)
 # every wait below also stops at this overall deadline; start gets 2/3 of
 # it. The final stop takes ~1 s more (bounded at ~45 s if daemons hang).
-LIMIT=${ARTPILOT_SLURM_TEST_LIMIT:-165}
+LIMIT=${ARTPILOT_SLURM_TEST_LIMIT:-170}
+ROOT=$(cd "$HERE/.." && pwd)
+ARTPILOT=${ARTPILOT_BIN:-$ROOT/target/release/artpilot}
 DEADLINE=$(($(date +%s) + LIMIT))
 PASSED=0
 STARTED_BY_US=0
@@ -226,7 +233,98 @@ wait_state "${L}_0" CANCELLED 30
 [ $LAST -eq 0 ] || wait_state "${L}_1" CANCELLED 30
 say "section 4 took $(secs "$(elapsed_ms "$t")")"
 
-# --- 5. cluster down -------------------------------------------------------------
+# --- 5. artpilot submit -----------------------------------------------------------
+[ -x "$ARTPILOT" ] || (cd "$ROOT" && cargo build --release -q -p runner --bin artpilot) ||
+    fail "no artpilot binary at $ARTPILOT and building it failed"
+t=$(date +%s%N)
+QUICK="$ROOT/configs/quick-2d.toml"
+# the report job's id from `artpilot submit` output
+report_job() { sed -n 's/^submitted report job \([0-9]*\) .*/\1/p' "$1"; }
+# same_runs A B LABEL...: every run byte for byte (metrics.csv but its wall time)
+same_runs() {
+    local a=$1 b=$2 r
+    shift 2
+    for r in "$@"; do
+        [ -f "$b/$r/result.json" ] || fail "$b/$r did not finish"
+        cmp -s <(sed 's/,[^,]*$//' "$a/$r/metrics.csv") <(sed 's/,[^,]*$//' "$b/$r/metrics.csv") ||
+            fail "$r: metrics.csv differs between $a and $b"
+        cmp -s "$a/$r/generalization.csv" "$b/$r/generalization.csv" || fail "$r: generalization.csv differs"
+        diff -r "$a/$r/final" "$b/$r/final" >/dev/null || fail "$r: the final model differs"
+    done
+}
+ARMS="DDPG FARTDDPG curiosity-FARTDDPG"
+labels() { local p=$1 s=$2 a k; for a in $ARMS; do for k in $s; do echo "$p$a/seed-$k"; done; done; }
+"$ARTPILOT" run "$QUICK" --out "$WORK/local" --jobs 2 --quiet >"$WORK/local.log" 2>&1 || fail "local quick-2d run failed: $(tail -n 3 "$WORK/local.log")"
+"$ARTPILOT" submit "$QUICK" --out "$WORK/slurm" --time 0:05:00 >"$WORK/submit.log" 2>&1 ||
+    fail "artpilot submit failed: $(cat "$WORK/submit.log")"
+R=$(report_job "$WORK/submit.log")
+[ -n "$R" ] || fail "artpilot submit printed no report job: $(cat "$WORK/submit.log")"
+JOBS+=("$R" "$(sed -n 's/^submitted job array \([0-9]*\):.*/\1/p' "$WORK/submit.log")")
+if "$ARTPILOT" submit "$QUICK" --out "$WORK/slurm" >"$WORK/again.log" 2>&1; then
+    [ "$(job_state "$R")" = COMPLETED ] || fail "a second submit while tasks were queued was not refused: $(cat "$WORK/again.log")"
+else
+    grep -q "still queued or running" "$WORK/again.log" || fail "second submit refused for another reason: $(cat "$WORK/again.log")"
+fi
+wait_state "$R" COMPLETED 60
+# shellcheck disable=SC2046
+same_runs "$WORK/local/quick-2d" "$WORK/slurm/quick-2d" $(labels "" "0 1 2")
+[ -f "$WORK/slurm/quick-2d/report.md" ] || fail "the report job wrote no report.md"
+"$ARTPILOT" status "$WORK/slurm/quick-2d" | tail -n 1 | grep -q '^9 runs: 9 finished' ||
+    fail "artpilot status: $("$ARTPILOT" status "$WORK/slurm/quick-2d" | tail -n 1)"
+pass "artpilot submit quick-2d: 9 tasks + report, byte-identical to a local run, in $(secs "$(elapsed_ms "$t")")"
+
+t=$(date +%s%N)
+sed 's/^name = "quick-2d"/name = "quick-sweep"/' "$QUICK" >"$WORK/sweep.toml"
+printf '\n[sweep.grid]\n"agent.warmup_steps" = [200, 400]\n' >>"$WORK/sweep.toml"
+"$ARTPILOT" run "$WORK/sweep.toml" --seeds 1 --out "$WORK/local" --jobs 2 --quiet >"$WORK/local-sweep.log" 2>&1 ||
+    fail "local sweep run failed: $(tail -n 3 "$WORK/local-sweep.log")"
+"$ARTPILOT" submit "$WORK/sweep.toml" --seeds 1 --out "$WORK/slurm" >"$WORK/submit-sweep.log" 2>&1 ||
+    fail "artpilot submit of the sweep failed: $(cat "$WORK/submit-sweep.log")"
+R=$(report_job "$WORK/submit-sweep.log")
+JOBS+=("$R")
+wait_state "$R" COMPLETED 60
+# shellcheck disable=SC2046
+same_runs "$WORK/local/quick-sweep" "$WORK/slurm/quick-sweep" $(labels warmup_steps-200/ 0) $(labels warmup_steps-400/ 0)
+[ -f "$WORK/slurm/quick-sweep/sweep.md" ] || fail "the report job wrote no sweep.md"
+pass "artpilot submit of a 2-point sweep: 6 tasks, byte-identical to a local run, in $(secs "$(elapsed_ms "$t")")"
+
+t=$(date +%s%N)
+LONG=(--seeds 1 --steps 100000)
+"$ARTPILOT" submit "$QUICK" "${LONG[@]}" --out "$WORK/cancel" >"$WORK/submit-long.log" 2>&1 ||
+    fail "artpilot submit (long) failed: $(cat "$WORK/submit-long.log")"
+R=$(report_job "$WORK/submit-long.log")
+A=$(sed -n 's/^submitted job array \([0-9]*\):.*/\1/p' "$WORK/submit-long.log")
+JOBS+=("$R" "$A")
+RUN="$WORK/cancel/quick-2d/DDPG/seed-0"
+wait_file "$RUN/checkpoint.bin" 30
+[ ! -e "$RUN/result.json" ] || fail "DDPG/seed-0 finished before it could be cancelled"
+scancel "${A}_0" || fail "scancel ${A}_0 failed"
+wait_state "${A}_0" CANCELLED 30
+# the report job after it ends either way (its report misses a run): wait for that
+deadline=$(until_ 60)
+while [ "$(date +%s)" -lt "$deadline" ]; do
+    case $(job_state "$R") in COMPLETED | FAILED) break ;; esac
+    sleep 0.1
+done
+case $(job_state "$R") in COMPLETED | FAILED) ;; *) fail "report job $R did not end: $(job_state "$R")" ;; esac
+[ ! -e "$RUN/result.json" ] || fail "the cancelled task finished its run anyway"
+[ -f "$RUN/checkpoint.bin" ] || fail "the cancelled task left no checkpoint"
+"$ARTPILOT" status "$WORK/cancel/quick-2d" | grep -q '^DDPG/seed-0 .*checkpoint at step' ||
+    fail "status does not show the cancelled run's checkpoint: $("$ARTPILOT" status "$WORK/cancel/quick-2d")"
+"$ARTPILOT" submit "$QUICK" "${LONG[@]}" --out "$WORK/cancel" >"$WORK/resubmit.log" 2>&1 ||
+    fail "artpilot resubmit failed: $(cat "$WORK/resubmit.log")"
+grep -q '^submitted job array [0-9]*: 1 task(s)$' "$WORK/resubmit.log" ||
+    fail "the resubmission is not the one unfinished run: $(cat "$WORK/resubmit.log")"
+R=$(report_job "$WORK/resubmit.log")
+JOBS+=("$R")
+wait_state "$R" COMPLETED 90
+"$ARTPILOT" run "$QUICK" "${LONG[@]}" --out "$WORK/local-long" --jobs 2 --quiet >"$WORK/local-long.log" 2>&1 ||
+    fail "local long run failed: $(tail -n 3 "$WORK/local-long.log")"
+# shellcheck disable=SC2046
+same_runs "$WORK/local-long/quick-2d" "$WORK/cancel/quick-2d" $(labels "" 0)
+pass "a task cancelled mid-run, resubmitted: resumed from its checkpoint, byte-identical, in $(secs "$(elapsed_ms "$t")")"
+
+# --- 6. cluster down -------------------------------------------------------------
 if [ "$STARTED_BY_US" -eq 1 ]; then
     t=$(date +%s%N)
     "$CLUSTER" stop || fail "slurm-local.sh stop failed"

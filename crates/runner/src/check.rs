@@ -96,6 +96,9 @@ impl Experiment {
         if !valid_name(&self.name) {
             return bad("name", name_problem(&self.name));
         }
+        if let Some(e) = self.slurm.as_ref().and_then(|s| s.check().err()) {
+            return bad(format!("slurm.{}", e.field), format!("{:?}: {}", e.value, e.reason));
+        }
         if self.sweep.is_some() {
             return bad(
                 "sweep",

@@ -140,3 +140,16 @@ impl Run {
         Ok(run)
     }
 }
+
+/// The training step a run's checkpoint holds (its header and metadata only are read).
+///
+/// # Errors
+/// A missing, foreign or malformed checkpoint.
+pub fn checkpoint_step(path: &std::path::Path) -> Result<u64, RunnerError> {
+    let f = std::fs::File::open(path).map_err(|e| RunnerError::io(path, e))?;
+    let mut r = std::io::BufReader::new(f);
+    let perr = |source| RunnerError::Persist(format!("reading {}", path.display()), source);
+    read_header(&mut r, TAG, VERSION, "run checkpoint").map_err(perr)?;
+    let meta: Meta = read_value(&mut r, "run checkpoint").map_err(perr)?;
+    Ok(meta.counters.step)
+}

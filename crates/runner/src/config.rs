@@ -35,6 +35,10 @@ pub struct Experiment {
     /// What the report compares with.
     #[serde(default)]
     pub report: ReportConfig,
+    /// `[slurm]`: resources of each task when the experiment is submitted to Slurm
+    /// (`artpilot submit`; its flags take precedence).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slurm: Option<slurm_array::SlurmConfig>,
     /// `[sweep]`, as written: [`crate::study::load`] expands it into one experiment per point and
     /// removes it; a single experiment with a sweep left in it does not pass its check.
     #[serde(default, skip_serializing)]

@@ -195,6 +195,9 @@ pub enum RunnerError {
         /// The checkpoint's failure.
         checkpoint: Box<RunnerError>,
     },
+    /// A Slurm command failed (`artpilot submit`, `artpilot status`).
+    #[error("slurm: {0}")]
+    Slurm(String),
     /// An output file cannot be written as asked (its format or folder).
     #[error("{}: {message}", path.display())]
     Output {

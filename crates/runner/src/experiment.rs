@@ -166,6 +166,39 @@ pub fn execute_run(
     progress: &dyn Fn(u64),
 ) -> Result<RunStatus, RunnerError> {
     let dir = plan.dir.clone();
+    let r = execute(valid, plan, opts, progress);
+    // A failure is kept beside the run (`artpilot status` shows it) until the run finishes.
+    let err_path = dir.join(ERROR_FILE);
+    match &r {
+        Err(e) if dir.join("run.json").is_file() && !matches!(e, RunnerError::RunDir { .. }) => {
+            let mut text = e.to_string();
+            let mut source = std::error::Error::source(e);
+            while let Some(s) = source {
+                text.push_str(&format!("\ncaused by: {s}"));
+                source = s.source();
+            }
+            text.push('\n');
+            // Best effort: the error itself is what the caller reports.
+            let _ = rl_core::io::write_atomic(&err_path, text.as_bytes());
+        }
+        Ok(RunStatus::Finished) if err_path.exists() => {
+            std::fs::remove_file(&err_path).map_err(|e| RunnerError::io(&err_path, e))?;
+        }
+        _ => {}
+    }
+    r
+}
+
+/// The file in which a run that failed keeps its error (removed once it finishes).
+pub const ERROR_FILE: &str = "error.txt";
+
+fn execute(
+    valid: &ValidExperiment,
+    plan: RunPlan,
+    opts: &RunOptions<'_>,
+    progress: &dyn Fn(u64),
+) -> Result<RunStatus, RunnerError> {
+    let dir = plan.dir.clone();
     if let Some(done) = read_result(&dir)? {
         if done.plan == plan {
             return Ok(RunStatus::Skipped);
@@ -216,6 +249,21 @@ pub fn execute_run(
     Ok(RunStatus::Finished)
 }
 
+/// Creates the experiment directory with its resolved `experiment.toml` and `report-spec.json`.
+///
+/// # Errors
+/// I/O, or a failing baseline (for the spec).
+pub fn prepare(valid: &ValidExperiment) -> Result<(), RunnerError> {
+    let edir = valid.experiment().dir();
+    std::fs::create_dir_all(&edir).map_err(|e| RunnerError::io(&edir, e))?;
+    let toml_path = edir.join("experiment.toml");
+    let text = toml::to_string(valid.resolved())
+        .map_err(|e| RunnerError::Results { path: toml_path.clone(), message: e.to_string() })?;
+    rl_core::io::write_atomic(&toml_path, text.as_bytes()).map_err(|e| RunnerError::io(&toml_path, e))?;
+    crate::spec::report_spec(valid)?.write(&edir)?;
+    Ok(())
+}
+
 /// Runs every (arm × seed) of the experiment on `opts.jobs` threads. The report is written
 /// separately ([`crate::write_report`]) once no run is interrupted.
 ///
@@ -242,13 +290,7 @@ pub fn run_experiments(
     let dir = dir.to_path_buf();
     let mut all = Vec::new();
     for (i, valid) in exps.iter().enumerate() {
-        let edir = valid.experiment().dir();
-        std::fs::create_dir_all(&edir).map_err(|e| RunnerError::io(&edir, e))?;
-        let toml_path = edir.join("experiment.toml");
-        let text = toml::to_string(valid.resolved())
-            .map_err(|e| RunnerError::Results { path: toml_path.clone(), message: e.to_string() })?;
-        rl_core::io::write_atomic(&toml_path, text.as_bytes()).map_err(|e| RunnerError::io(&toml_path, e))?;
-        crate::spec::report_spec(valid)?.write(&edir)?;
+        prepare(valid)?;
         all.extend(plans(valid.experiment()).into_iter().map(|p| (i, p)));
     }
     if !opts.resume {

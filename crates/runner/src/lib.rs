@@ -3,6 +3,7 @@
 
 mod check;
 mod checkpoint;
+pub mod cluster;
 pub mod config;
 pub mod envs;
 mod error;
@@ -21,7 +22,7 @@ pub mod train;
 pub use report::files as metrics;
 
 pub use check::ValidExperiment;
-pub use checkpoint::CHECKPOINT;
+pub use checkpoint::{CHECKPOINT, checkpoint_step};
 pub use config::{
     ArmConfig, ArmKind, ClustererConfig, EvalConfig, Experiment, Overrides, ReportConfig, TrainConfig,
 };

@@ -52,6 +52,46 @@ enum Command {
         /// Stop every run (with a checkpoint) once it reaches this step: for testing resume.
         #[arg(long, hide = true)]
         stop_at_step: Option<u64>,
+        /// Run only this run, `ARM/seed-K` (`POINT/ARM/seed-K` in a sweep): resumed from its
+        /// checkpoint if it has one, nothing if it is finished; no report (a Slurm task).
+        #[arg(long, value_name = "[POINT/]ARM/seed-K")]
+        only: Option<String>,
+    },
+    /// Submits every unfinished run to Slurm as one job array (`artpilot run --only` per task),
+    /// then a report job after it (afterany); prints the job ids.
+    Submit {
+        /// The experiment file.
+        config: PathBuf,
+        /// Base output directory, on a filesystem every node shares (replaces the config's `output`).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Slurm partition (default: the `[slurm]` table's, else the cluster's default).
+        #[arg(long)]
+        partition: Option<String>,
+        /// Time limit per task, e.g. 0:10:00 (default: `[slurm] time`, else the partition's).
+        #[arg(long)]
+        time: Option<String>,
+        /// Memory per task, e.g. 2G (default: `[slurm] mem`, else the cluster's).
+        #[arg(long)]
+        mem: Option<String>,
+        /// CPUs per task (default: `[slurm] cpus_per_task`, else 1: a run is single-threaded).
+        #[arg(long)]
+        cpus_per_task: Option<u32>,
+        /// Keep only the first N seeds of the config (as for `run`).
+        #[arg(long)]
+        seeds: Option<usize>,
+        /// Training steps per run (as for `run`).
+        #[arg(long)]
+        steps: Option<u64>,
+        /// Print the sbatch scripts; submit nothing.
+        #[arg(long)]
+        dry_run: bool,
+    },
+    /// Shows every run of an experiment or sweep directory: finished, checkpoint at step k, failed
+    /// (with its error), or not started; with Slurm's queue where squeue is available.
+    Status {
+        /// The directory, OUT/NAME.
+        dir: PathBuf,
     },
     /// Parses and validates an experiment file without running anything; also prints
     /// `not runnable here: KEY = VALUE: reason` for what this machine lacks (e.g. TORCS).
@@ -178,6 +218,31 @@ fn default_jobs() -> usize {
 
 static STOP: AtomicBool = AtomicBool::new(false);
 
+/// `artpilot run --only`: one run, resumed if it has a checkpoint; exit 130 when stopped.
+fn run_only(
+    study: &runner::Study,
+    config: &std::path::Path,
+    label: &str,
+    stop_at: Option<u64>,
+) -> anyhow::Result<ExitCode> {
+    let problems = study.not_runnable();
+    if !problems.is_empty() {
+        anyhow::bail!("{}: cannot run here: {}", config.display(), problems.join("; "));
+    }
+    ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst))
+        .map_err(|e| anyhow::anyhow!("installing the signal handler: {e}"))?;
+    let opts = RunOptions { jobs: 1, resume: true, stop: &STOP, stop_at, progress: false };
+    match study.run_only(label, &opts)? {
+        RunStatus::Skipped => outln!("{label}: already finished"),
+        RunStatus::Finished => outln!("{label}: finished"),
+        RunStatus::Interrupted | RunStatus::NotStarted => {
+            outln!("{label}: stopped with a checkpoint; run the same command to continue it");
+            return Ok(ExitCode::from(130));
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match real_main(cli) {
@@ -227,10 +292,89 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             );
             Ok(ExitCode::SUCCESS)
         }
-        Command::Run { config, out, jobs, seeds, steps, resume, quiet, stop_at_step } => {
+        Command::Submit { config, out, partition, time, mem, cpus_per_task, seeds, steps, dry_run } => {
+            check_flags(&config, seeds, steps)?;
+            let study = runner::study::load(&config, &Overrides { seeds, steps, out }, &Registry::default())?;
+            let flags = slurm_array::SlurmConfig { partition, time, mem, cpus_per_task };
+            if let Err(e) = flags.check() {
+                anyhow::bail!("--{} {}: {}", e.field.replace('_', "-"), e.value, e.reason);
+            }
+            let base = study.experiments[0].experiment().slurm.clone().unwrap_or_default();
+            let mut task_flags = Vec::new();
+            if let Some(n) = seeds {
+                task_flags.extend(["--seeds".to_string(), n.to_string()]);
+            }
+            if let Some(n) = steps {
+                task_flags.extend(["--steps".to_string(), n.to_string()]);
+            }
+            let req = runner::cluster::SubmitRequest {
+                config: &config,
+                flags: task_flags,
+                resources: base.overridden_by(&flags),
+                dry_run,
+            };
+            let o = runner::cluster::submit(&study, &req)?;
+            if dry_run {
+                for (path, text) in &o.scripts {
+                    outln!("# {}\n{text}", path.display());
+                }
+                outln!("dry run: {} task(s); nothing submitted", o.tasks.len());
+                return Ok(ExitCode::SUCCESS);
+            }
+            let Some(sub) = o.submitted else {
+                outln!(
+                    "every run of {} is finished: nothing to submit (the report: artpilot report {})",
+                    study.dir.display(),
+                    study.dir.display()
+                );
+                return Ok(ExitCode::SUCCESS);
+            };
+            for (id, tasks) in &sub.arrays {
+                outln!("submitted job array {id}: {} task(s)", tasks.len());
+            }
+            let ids: Vec<&str> = sub.arrays.iter().map(|(id, _)| id.as_str()).collect();
+            outln!("submitted report job {} (afterany:{})", sub.report, ids.join(":"));
+            outln!("follow it with: artpilot status {}", study.dir.display());
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Status { dir } => {
+            let (lines, read_queue) = runner::cluster::status(&dir)?;
+            let mut counts = [0usize; 5];
+            let mut queued = 0;
+            for l in &lines {
+                use runner::cluster::RunState as S;
+                let (i, what) = match &l.state {
+                    S::Finished => (0, "finished".to_string()),
+                    S::Checkpoint(k) => (1, format!("checkpoint at step {k}")),
+                    S::Failed(e) => (2, format!("failed: {e}")),
+                    S::Started => (3, "started, no checkpoint yet".to_string()),
+                    S::NotStarted => (4, "not started".to_string()),
+                };
+                counts[i] += 1;
+                queued += usize::from(l.queued.is_some());
+                let q = l.queued.as_ref().map(|q| format!("; slurm: {q}")).unwrap_or_default();
+                outln!("{:<48} {what}{q}", l.label);
+            }
+            let slurm =
+                if read_queue { format!("; {queued} queued or running in Slurm") } else { String::new() };
+            outln!(
+                "{} runs: {} finished, {} with a checkpoint, {} failed, {} started without a checkpoint, {} not started{slurm}",
+                lines.len(),
+                counts[0],
+                counts[1],
+                counts[2],
+                counts[3],
+                counts[4]
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Run { config, out, jobs, seeds, steps, resume, quiet, stop_at_step, only } => {
             check_flags(&config, seeds, steps)?;
             let out_flag = out.clone();
             let study = runner::study::load(&config, &Overrides { seeds, steps, out }, &Registry::default())?;
+            if let Some(label) = only {
+                return run_only(&study, &config, &label, stop_at_step);
+            }
             let exp = study.experiments[0].experiment();
             let inv = Invocation { seeds, steps };
             let inv_path = study.dir.join("invocation.json");

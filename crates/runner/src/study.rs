@@ -21,13 +21,64 @@ pub struct Study {
 }
 
 impl Study {
-    /// The directory of a run given as `[POINT/]ARM/seed-K` relative to [`Study::dir`].
-    pub fn experiment_of(&self, point: Option<&str>) -> Option<&ValidExperiment> {
-        match (&self.sweep, point) {
-            (None, None) => self.experiments.first(),
-            (Some(_), Some(p)) => self.experiments.iter().find(|v| v.experiment().name == p),
-            _ => None,
+    /// Every run as (label, experiment index, plan): labels are `ARM/seed-K`, or `POINT/ARM/seed-K`
+    /// in a sweep, in run order.
+    pub fn runs(&self) -> Vec<(String, usize, crate::RunPlan)> {
+        let mut out = Vec::new();
+        for (i, v) in self.experiments.iter().enumerate() {
+            for p in crate::experiment::plans(v.experiment()) {
+                let label = match &self.sweep {
+                    Some(_) => format!("{}/{}", v.experiment().name, p.label()),
+                    None => p.label(),
+                };
+                out.push((label, i, p));
+            }
         }
+        out
+    }
+
+    /// Runs exactly the run `label` (`[POINT/]ARM/seed-K`): resumed from its checkpoint if it has
+    /// one, skipped if finished (what a Slurm task does).
+    ///
+    /// # Errors
+    /// An unknown label (the message shows the form and an example), or the run's failure.
+    pub fn run_only(
+        &self,
+        label: &str,
+        opts: &crate::RunOptions<'_>,
+    ) -> Result<crate::RunStatus, crate::RunnerError> {
+        let runs = self.runs();
+        let Some((_, i, plan)) = runs.iter().find(|(l, _, _)| l == label) else {
+            let form = if self.sweep.is_some() { "POINT/ARM/seed-K" } else { "ARM/seed-K" };
+            return Err(crate::RunnerError::RunDir {
+                path: self.dir.clone(),
+                message: format!(
+                    "has no run {label:?}: --only takes {form}, e.g. {}",
+                    runs.first().map_or("", |(l, _, _)| l.as_str())
+                ),
+            });
+        };
+        if let Some(s) = &self.sweep {
+            std::fs::create_dir_all(&self.dir).map_err(|e| crate::RunnerError::io(&self.dir, e))?;
+            s.write(&self.dir)?;
+        }
+        let valid = &self.experiments[*i];
+        crate::experiment::prepare(valid)?;
+        let opts = crate::RunOptions { resume: true, ..*opts };
+        crate::experiment::execute_run(valid, plan.clone(), &opts, &|_| {})
+    }
+
+    /// Writes what a report needs before any run: the sweep's spec, and each experiment's
+    /// `experiment.toml` and `report-spec.json`.
+    ///
+    /// # Errors
+    /// I/O, or a failing baseline.
+    pub fn prepare(&self) -> Result<(), crate::RunnerError> {
+        if let Some(s) = &self.sweep {
+            std::fs::create_dir_all(&self.dir).map_err(|e| crate::RunnerError::io(&self.dir, e))?;
+            s.write(&self.dir)?;
+        }
+        self.experiments.iter().try_for_each(crate::experiment::prepare)
     }
 }
 
