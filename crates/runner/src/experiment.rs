@@ -293,6 +293,9 @@ pub fn run_experiments(
         prepare(valid)?;
         all.extend(plans(valid.experiment()).into_iter().map(|p| (i, p)));
     }
+    // Seed-major (every point and arm of a seed before the next seed), so that a study stopped
+    // part-way holds the same seeds for every arm.
+    all.sort_by_key(|(i, p)| exps[*i].experiment().seeds.iter().position(|s| *s == p.seed));
     if !opts.resume {
         let unfinished: Vec<String> = all
             .iter()

@@ -22,7 +22,7 @@ pub struct Study {
 
 impl Study {
     /// Every run as (label, experiment index, plan): labels are `ARM/seed-K`, or `POINT/ARM/seed-K`
-    /// in a sweep, in run order.
+    /// in a sweep, seed-major (the order `artpilot run` schedules them in).
     pub fn runs(&self) -> Vec<(String, usize, crate::RunPlan)> {
         let mut out = Vec::new();
         for (i, v) in self.experiments.iter().enumerate() {
@@ -34,6 +34,8 @@ impl Study {
                 out.push((label, i, p));
             }
         }
+        // Seed-major, as `run` schedules them.
+        out.sort_by_key(|(_, i, p)| self.experiments[*i].experiment().seeds.iter().position(|s| *s == p.seed));
         out
     }
 
