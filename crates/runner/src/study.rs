@@ -35,7 +35,9 @@ impl Study {
             }
         }
         // Seed-major, as `run` schedules them.
-        out.sort_by_key(|(_, i, p)| self.experiments[*i].experiment().seeds.iter().position(|s| *s == p.seed));
+        out.sort_by_key(|(_, i, p)| {
+            self.experiments[*i].experiment().seeds.iter().position(|s| *s == p.seed)
+        });
         out
     }
 

@@ -104,19 +104,48 @@ fn draw_grid<DB: DrawingBackend>(
 ) -> DrawResult<DB> {
     root.fill(&WHITE)?;
     let cells = root.split_evenly((rows, cols));
+    // One title size for the whole grid: the largest at which the longest title fits one line.
+    let longest =
+        scenes.iter().filter_map(|s| s.title.as_ref()).map(|t| t.chars().count()).max().unwrap_or(0);
+    let size = [26, 20].into_iter().find(|&z| fits(z, longest));
     for (cell, scene) in cells.iter().zip(scenes) {
-        draw_scene(cell, scene)?;
+        draw_scene(cell, scene, size)?;
     }
     Ok(())
 }
 
-fn draw_scene<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, scene: &Scene<'_>) -> DrawResult<DB> {
+/// Whether `chars` characters at `size` px fit one line of a cell (DejaVu Sans averages under
+/// 0.5 em a character).
+fn fits(size: u32, chars: usize) -> bool {
+    chars as f64 * 0.5 * f64::from(size) <= f64::from(CELL - PAD)
+}
+
+/// Draws one scene; its title on one line at `title_size` px, or (`None`) on two lines at 16 px.
+fn draw_scene<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    scene: &Scene<'_>,
+    title_size: Option<u32>,
+) -> DrawResult<DB> {
     let ox = PAD as f64;
     let oy = (PAD + CAPTION) as f64;
     let k = f64::from(CELL) / f64::from(FIELD_SIZE);
     let px = |x: f64, y: f64| ((ox + x * k).round() as i32, (oy + y * k).round() as i32);
     if let Some(t) = &scene.title {
-        area.draw(&Text::new(t.clone(), (PAD as i32, PAD as i32), ("sans-serif", 26).into_font()))?;
+        if let Some(size) = title_size {
+            area.draw(&Text::new(t.clone(), (PAD as i32, PAD as i32), ("sans-serif", size).into_font()))?;
+        } else {
+            let split = t
+                .char_indices()
+                .filter(|&(i, c)| c == ' ' && fits(16, t[..i].chars().count()))
+                .map(|(i, _)| i)
+                .last()
+                .unwrap_or(t.len());
+            let (a, b) = t.split_at(split);
+            for (k, line) in [a, b.trim_start()].into_iter().enumerate() {
+                let y = PAD as i32 - 3 + 18 * k as i32;
+                area.draw(&Text::new(line.to_string(), (PAD as i32, y), ("sans-serif", 16).into_font()))?;
+            }
+        }
     }
     let field = f64::from(FIELD_SIZE);
     area.draw(&Rectangle::new([px(0.0, 0.0), px(field, field)], RGBColor(250, 250, 250).filled()))?;
