@@ -27,7 +27,9 @@ fn every_config_parses_and_checks() {
         if path.extension().and_then(|e| e.to_str()) != Some("toml") {
             continue;
         }
-        assert!(!load(&path).experiment().arms.is_empty());
+        let study = runner::study::load(&path, &Overrides::default(), &Registry::default())
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert!(study.experiments.iter().all(|v| !v.experiment().arms.is_empty()));
         n += 1;
     }
     assert!(n >= 7, "configs/ should hold paper-2d, quick-2d, ablation-vigilance, ablation-agents, torcs-*");
@@ -129,4 +131,35 @@ fn ablation_agents_pairs_ddpg_and_td3_with_and_without_fuzzy_art() {
         assert_eq!((td3.policy_delay, td3.target_noise, td3.target_noise_clip), (2, 0.2, 0.5));
     }
     assert!(v.resolved().arms[..2].iter().all(|a| a.agent.is_none()), "DDPG arms use [agent]");
+}
+
+#[test]
+fn the_tuning_sweep_is_the_protocols_grid_around_paper_2d() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let study = runner::study::load(
+        &root.join("configs/paper-2d-sweep.toml"),
+        &Overrides::default(),
+        &Registry::default(),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let spec = study.sweep.as_ref().expect("a sweep");
+    assert_eq!(spec.points.len(), 9, "4 σ × 2 warm-ups + OU");
+    assert_eq!(spec.seeds, (0..10).collect::<Vec<u64>>());
+    // Every point differs from paper-2d only in its exploration; the first is paper-2d itself.
+    let paper = load(&root.join("configs/paper-2d.toml"));
+    let (p0, base) = (ddpg(&study.experiments[0]), ddpg(&paper));
+    assert_eq!(p0, base);
+    let mut sigmas = Vec::new();
+    for v in &study.experiments {
+        let d = ddpg(v);
+        assert_eq!(
+            (d.hidden.clone(), d.actor_lr, d.critic_lr, d.batch_size),
+            (base.hidden.clone(), base.actor_lr, base.critic_lr, base.batch_size)
+        );
+        assert_eq!(v.experiment().train, paper.experiment().train);
+        assert_eq!(v.experiment().arms, paper.experiment().arms);
+        sigmas.push((format!("{:?}", d.noise), d.warmup_steps));
+    }
+    assert_eq!(sigmas[3], ("Gaussian { sigma: 0.2 }".to_string(), 10_000));
+    assert!(sigmas[8].0.starts_with("OrnsteinUhlenbeck { theta: 0.15, sigma: 0.2"), "{:?}", sigmas[8]);
 }

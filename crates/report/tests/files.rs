@@ -63,13 +63,25 @@ fn metrics_without_the_column_read_as_zero_restarts() {
 
 #[test]
 fn committed_results_still_parse() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/results/paper-2d/DDPG/seed-0");
-    let m = files::read_metrics(&root.join("metrics.csv")).unwrap();
+    let results = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/results");
+    // Files of the first format: no server_restarts column, no trajectory columns.
+    let old = results.join("ablation-vigilance/FARTDDPG-rho0.5/seed-0");
+    let m = files::read_metrics(&old.join("metrics.csv")).unwrap();
     assert_eq!(m.len(), 20);
     assert!(m.iter().all(|r| r.server_restarts == 0));
-    let g = files::read_generalization(&root.join("generalization.csv")).unwrap();
+    let g = files::read_generalization(&old.join("generalization.csv")).unwrap();
     assert_eq!(g.len(), 2 * 10 * 5);
     assert!(g.iter().all(|r| r.path_length.is_none()));
+    // The current format: the car drives 3 px a step, so the path is 3 px × steps.
+    let new = results.join("paper-2d/DDPG/seed-0");
+    assert_eq!(files::read_metrics(&new.join("metrics.csv")).unwrap().len(), 20);
+    let g = files::read_generalization(&new.join("generalization.csv")).unwrap();
+    assert_eq!(g.len(), 2 * 10 * 5);
+    for r in &g {
+        let path = r.path_length.unwrap();
+        assert!((path - 3.0 * r.steps as f64).abs() < 1e-6 * path, "{r:?}");
+        assert!(r.max_distance.unwrap() <= path && r.cells_visited.unwrap() >= 1);
+    }
 }
 
 #[test]

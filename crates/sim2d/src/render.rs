@@ -138,7 +138,7 @@ fn draw_scene<DB: DrawingBackend>(
                 .char_indices()
                 .filter(|&(i, c)| c == ' ' && fits(16, t[..i].chars().count()))
                 .map(|(i, _)| i)
-                .last()
+                .next_back()
                 .unwrap_or(t.len());
             let (a, b) = t.split_at(split);
             for (k, line) in [a, b.trim_start()].into_iter().enumerate() {
