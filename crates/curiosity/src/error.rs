@@ -24,22 +24,12 @@ pub enum ParamsError {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
 pub enum CuriosityError {
-    /// The encoded input and the prototype have different lengths.
-    #[error("encoded input has length {encoded}, prototype has length {prototype}")]
-    Length {
-        /// Length of I.
-        encoded: usize,
-        /// Length of w_J.
-        prototype: usize,
-    },
-    /// The external reward or a component of I or w_J is NaN or infinite.
-    #[error("{what} is not finite: {value}")]
-    NonFinite {
-        /// Which input.
-        what: &'static str,
-        /// The value.
-        value: f64,
-    },
+    /// The prototype w_J's length is not the encoded input I's (`expected`).
+    #[error(transparent)]
+    Length(#[from] rl_core::LengthError),
+    /// The external reward (`external reward[0]`) or a component of I or w_J is NaN or infinite.
+    #[error(transparent)]
+    NonFinite(#[from] rl_core::NonFiniteError),
     /// The match value P_J is outside [0, 1] or NaN (no tolerance: a clusterer reports P_J in [0, 1]).
     #[error("match value P_J = {value} is outside [0, 1]")]
     MatchOutOfRange {

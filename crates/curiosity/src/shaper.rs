@@ -50,16 +50,13 @@ pub trait RewardShaper: Persist + Send {
 /// # Errors
 /// Different lengths, or a non-finite component.
 pub fn curiosity_distance(encoded: &[Real], prototype: &[Real]) -> Result<f64, CuriosityError> {
-    if encoded.len() != prototype.len() {
-        return Err(CuriosityError::Length { encoded: encoded.len(), prototype: prototype.len() });
-    }
+    rl_core::check_len("prototype", prototype.len(), encoded.len())?;
     let mut sum = 0.0f64;
-    for (&i, &w) in encoded.iter().zip(prototype) {
-        if !i.is_finite() {
-            return Err(CuriosityError::NonFinite { what: "encoded input", value: f64::from(i) });
-        }
-        if !w.is_finite() {
-            return Err(CuriosityError::NonFinite { what: "prototype", value: f64::from(w) });
+    for (index, (&i, &w)) in encoded.iter().zip(prototype).enumerate() {
+        for (what, v) in [("encoded input", i), ("prototype", w)] {
+            if !v.is_finite() {
+                return Err(rl_core::NonFiniteError { what, index, value: f64::from(v) }.into());
+            }
         }
         let d = f64::from(i) - f64::from(w);
         sum += d * d;
@@ -100,7 +97,9 @@ impl PrototypeCuriosity {
 impl RewardShaper for PrototypeCuriosity {
     fn shape(&mut self, input: ShapeInput<'_>) -> Result<Shaped, CuriosityError> {
         if !input.external.is_finite() {
-            return Err(CuriosityError::NonFinite { what: "external reward", value: input.external });
+            return Err(
+                rl_core::NonFiniteError { what: "external reward", index: 0, value: input.external }.into()
+            );
         }
         // P_J is a match value in [0, 1] (rl_core::Resonance guarantees it; Fuzzy ART clamps its
         // rounding to 1 and counts it): anything else, NaN included, is refused, never clamped.

@@ -99,7 +99,7 @@ fn bad_inputs_are_errors() {
     let short = [0.0f32; 3];
     assert_eq!(
         sh.shape(ShapeInput { external: 1.0, resonance: res(0.5), encoded: &I, prototype: &short }),
-        Err(CuriosityError::Length { encoded: 4, prototype: 3 })
+        Err(CuriosityError::Length(rl_core::LengthError { what: "prototype", got: 3, expected: 4 }))
     );
     assert_eq!(sh.shape(input(1.0, 1.5)), Err(CuriosityError::MatchOutOfRange { value: 1.5 }));
     assert_eq!(sh.shape(input(1.0, -0.25)), Err(CuriosityError::MatchOutOfRange { value: -0.25 }));
@@ -114,11 +114,14 @@ fn bad_inputs_are_errors() {
     let msg = sh.shape(input(1.0, 1.5)).unwrap_err().to_string();
     assert!(msg.contains("P_J = 1.5") && msg.contains("outside [0, 1]"), "{msg}");
     assert_eq!(sh.count(), 0, "refused steps are not counted");
-    assert!(matches!(sh.shape(input(f64::NAN, 0.5)), Err(CuriosityError::NonFinite { .. })));
+    assert!(matches!(
+        sh.shape(input(f64::NAN, 0.5)),
+        Err(CuriosityError::NonFinite(rl_core::NonFiniteError { what: "external reward", .. }))
+    ));
     let nan = [f32::NAN, 0.0, 0.0, 0.0];
     assert!(matches!(
         sh.shape(ShapeInput { external: 1.0, resonance: res(0.5), encoded: &I, prototype: &nan }),
-        Err(CuriosityError::NonFinite { what: "prototype", .. })
+        Err(CuriosityError::NonFinite(rl_core::NonFiniteError { what: "prototype", index: 0, .. }))
     ));
 }
 

@@ -1,7 +1,7 @@
 //! The DDPG agent (Lillicrap et al. 2015, Algorithm 1; docs/DESIGN.md §4).
 
 use rand::Rng;
-use rl_core::{AgentError, Mode, Real, Transition, UpdateStats};
+use rl_core::{Mode, Real, Transition, UpdateStats};
 
 use crate::adam::Adam;
 use crate::error::DdpgError;
@@ -164,11 +164,8 @@ impl Ddpg {
     pub fn policy_batch(&self, states: &[Real], out: &mut [Real]) -> Result<(), DdpgError> {
         let n = states.len() / self.state_dim;
         if states.len() != n * self.state_dim || out.len() != n * self.action_dim {
-            return Err(DdpgError::Length {
-                what: "policy_batch out",
-                got: out.len(),
-                expected: n * self.action_dim,
-            });
+            let expected = n * self.action_dim;
+            return Err(rl_core::LengthError { what: "policy_batch out", got: out.len(), expected }.into());
         }
         let mut ws = self.actor.workspace(n);
         ws.input_mut(n).copy_from_slice(states);
@@ -274,38 +271,55 @@ impl Ddpg {
     }
 }
 
-impl rl_core::Agent for Ddpg {
-    fn state_dim(&self) -> usize {
-        self.state_dim
-    }
+/// `rl_core::Agent` for `$agent` through its inherent methods (`act_into`, `observe_transition`,
+/// `update_step`, `save_model`, `load_model`) and fields (`state_dim`, `action_dim`, `explorer`).
+macro_rules! delegate_agent {
+    ($agent:ty) => {
+        impl rl_core::Agent for $agent {
+            fn state_dim(&self) -> usize {
+                self.state_dim
+            }
 
-    fn action_dim(&self) -> usize {
-        self.action_dim
-    }
+            fn action_dim(&self) -> usize {
+                self.action_dim
+            }
 
-    fn begin_episode(&mut self) {
-        self.explorer.noise.reset();
-    }
+            fn begin_episode(&mut self) {
+                self.explorer.noise.reset();
+            }
 
-    fn act(&mut self, state: &[Real], mode: Mode, rng: &mut dyn Rng) -> Result<Vec<Real>, AgentError> {
-        let mut out = vec![0.0; self.action_dim];
-        self.act_into(state, mode, rng, &mut out)?;
-        Ok(out)
-    }
+            fn act(
+                &mut self,
+                state: &[rl_core::Real],
+                mode: rl_core::Mode,
+                rng: &mut dyn rl_core::Rng,
+            ) -> Result<Vec<rl_core::Real>, rl_core::AgentError> {
+                let mut out = vec![0.0; self.action_dim];
+                self.act_into(state, mode, rng, &mut out)?;
+                Ok(out)
+            }
 
-    fn observe(&mut self, transition: Transition<'_>) -> Result<(), AgentError> {
-        Ok(self.observe_transition(&transition)?)
-    }
+            fn observe(&mut self, transition: rl_core::Transition<'_>) -> Result<(), rl_core::AgentError> {
+                Ok(self.observe_transition(&transition)?)
+            }
 
-    fn update(&mut self, rng: &mut dyn Rng) -> Result<Option<UpdateStats>, AgentError> {
-        Ok(self.update_step(rng)?)
-    }
+            fn update(
+                &mut self,
+                rng: &mut dyn rl_core::Rng,
+            ) -> Result<Option<rl_core::UpdateStats>, rl_core::AgentError> {
+                Ok(self.update_step(rng)?)
+            }
 
-    fn save(&self, dir: &std::path::Path) -> Result<(), AgentError> {
-        Ok(self.save_model(dir)?)
-    }
+            fn save(&self, dir: &std::path::Path) -> Result<(), rl_core::AgentError> {
+                Ok(self.save_model(dir)?)
+            }
 
-    fn load(&mut self, dir: &std::path::Path) -> Result<(), AgentError> {
-        Ok(self.load_model(dir)?)
-    }
+            fn load(&mut self, dir: &std::path::Path) -> Result<(), rl_core::AgentError> {
+                Ok(self.load_model(dir)?)
+            }
+        }
+    };
 }
+pub(crate) use delegate_agent;
+
+delegate_agent!(Ddpg);

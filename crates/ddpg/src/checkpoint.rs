@@ -188,20 +188,33 @@ pub(crate) fn net_meta(m: &Mlp) -> NetMetadata {
     NetMetadata { sizes: m.sizes().to_vec(), activations: m.activations().to_vec() }
 }
 
+/// The metadata of an agent's model files (this version's format and weights file; `layout`
+/// describes the tensors).
+pub(crate) fn model_metadata(
+    algorithm: &str,
+    (state_dim, action_dim): (usize, usize),
+    hidden: &[usize],
+    (actor, critic): (&Mlp, &Mlp),
+    layout: &str,
+) -> ModelMetadata {
+    ModelMetadata {
+        format_version: MODEL_FORMAT_VERSION,
+        algorithm: algorithm.into(),
+        state_dim,
+        action_dim,
+        hidden: hidden.to_vec(),
+        actor: net_meta(actor),
+        critic: net_meta(critic),
+        weights_file: WEIGHTS_FILE.into(),
+        layout: layout.into(),
+    }
+}
+
 impl Ddpg {
     /// The metadata [`Ddpg::save_model`] writes.
     pub fn model_metadata(&self) -> ModelMetadata {
-        ModelMetadata {
-            format_version: MODEL_FORMAT_VERSION,
-            algorithm: "ddpg".into(),
-            state_dim: self.state_dim,
-            action_dim: self.action_dim,
-            hidden: self.params.hidden.clone(),
-            actor: net_meta(&self.actor),
-            critic: net_meta(&self.critic),
-            weights_file: WEIGHTS_FILE.into(),
-            layout: LAYOUT.into(),
-        }
+        let dims = (self.state_dim, self.action_dim);
+        model_metadata("ddpg", dims, &self.params.hidden, (&self.actor, &self.critic), LAYOUT)
     }
 
     /// Writes the online actor and critic to `dir/model.safetensors` (tensors `actor.{i}.weight`

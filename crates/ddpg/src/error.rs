@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use rl_core::{AgentError, PersistError, Real};
+use rl_core::{AgentError, PersistError};
 
 /// An invalid hyper-parameter: each names the field, the allowed range and the value.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -112,25 +112,11 @@ pub enum DdpgError {
         what: &'static str,
     },
     /// A vector of the wrong length.
-    #[error("{what} has length {got}, expected {expected}")]
-    Length {
-        /// What was checked.
-        what: &'static str,
-        /// Length given.
-        got: usize,
-        /// Length wanted.
-        expected: usize,
-    },
+    #[error(transparent)]
+    Length(#[from] rl_core::LengthError),
     /// A NaN or infinite input.
-    #[error("{what}[{index}] is not finite: {value}")]
-    NonFinite {
-        /// What was checked.
-        what: &'static str,
-        /// Index of the value.
-        index: usize,
-        /// The value.
-        value: Real,
-    },
+    #[error(transparent)]
+    NonFinite(#[from] rl_core::NonFiniteError),
     /// A loss became NaN or infinite; the network it trains was not changed (a critic loss is
     /// checked before any parameter changes; the policy loss after the critic step of its update).
     #[error("{which} is not finite ({value}) at update {update}; the network it trains was not changed")]
@@ -181,8 +167,8 @@ pub enum DdpgError {
 impl From<DdpgError> for AgentError {
     fn from(e: DdpgError) -> Self {
         match e {
-            DdpgError::Length { what, got, expected } => AgentError::Length { what, got, expected },
-            DdpgError::NonFinite { what, index, value } => AgentError::NonFinite { what, index, value },
+            DdpgError::Length(l) => AgentError::Length(l),
+            DdpgError::NonFinite(n) => AgentError::NonFinite(n),
             other => AgentError::Backend(Box::new(other)),
         }
     }
@@ -190,4 +176,13 @@ impl From<DdpgError> for AgentError {
 
 pub(crate) fn format_err(what: &'static str, detail: impl Into<String>) -> PersistError {
     PersistError::Format { what, detail: detail.into() }
+}
+
+impl From<rl_core::VectorError> for DdpgError {
+    fn from(e: rl_core::VectorError) -> Self {
+        match e {
+            rl_core::VectorError::Length(l) => Self::Length(l),
+            rl_core::VectorError::NonFinite(n) => Self::NonFinite(n),
+        }
+    }
 }

@@ -12,13 +12,7 @@ use crate::params::NoiseParams;
 
 /// Checks that `v` has `expected` values, all finite; the error names `what` and the index.
 pub(crate) fn check_vec(what: &'static str, v: &[Real], expected: usize) -> Result<(), DdpgError> {
-    if v.len() != expected {
-        return Err(DdpgError::Length { what, got: v.len(), expected });
-    }
-    if let Some((index, &value)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-        return Err(DdpgError::NonFinite { what, index, value });
-    }
-    Ok(())
+    Ok(rl_core::check_finite(what, v, expected)?)
 }
 
 /// Errors with the first non-finite value of `v` (the parameters or gradient of `mlp`), named by
@@ -112,11 +106,12 @@ impl Explorer {
     ) -> Result<(), DdpgError> {
         check_vec("state", state, actor.input_dim())?;
         if out.len() != actor.output_dim() {
-            return Err(DdpgError::Length {
+            return Err(rl_core::LengthError {
                 what: "action buffer",
                 got: out.len(),
                 expected: actor.output_dim(),
-            });
+            }
+            .into());
         }
         if mode == Mode::Explore && self.explore_steps < warmup_steps {
             self.explore_steps += 1;

@@ -97,24 +97,34 @@ impl Default for DdpgParams {
     }
 }
 
-/// Parameters that passed [`DdpgParams::check`].
-#[derive(Clone, Debug, PartialEq)]
-pub struct DdpgValidParams(DdpgParams);
+/// `pub struct $valid($params)`: parameters that passed their check, readable through `params()`
+/// and `Deref`.
+macro_rules! valid_params {
+    ($valid:ident, $params:ident) => {
+        #[doc = concat!("Parameters that passed [`", stringify!($params), "::check`].")]
+        #[derive(Clone, Debug, PartialEq)]
+        pub struct $valid($params);
 
-impl DdpgValidParams {
-    /// The checked values.
-    pub fn params(&self) -> &DdpgParams {
-        &self.0
-    }
+        impl $valid {
+            /// The checked values.
+            pub fn params(&self) -> &$params {
+                &self.0
+            }
+        }
+
+        impl std::ops::Deref for $valid {
+            type Target = $params;
+            fn deref(&self) -> &$params {
+                &self.0
+            }
+        }
+    };
 }
+pub(crate) use valid_params;
 
-impl std::ops::Deref for DdpgValidParams {
-    type Target = DdpgParams;
-    fn deref(&self) -> &DdpgParams {
-        &self.0
-    }
-}
+valid_params!(DdpgValidParams, DdpgParams);
 
+/// A builder-style setter `fn $name(self, v) -> Self`.
 macro_rules! setter {
     ($name:ident: $ty:ty) => {
         #[doc = concat!("Sets `", stringify!($name), "`.")]
@@ -124,6 +134,7 @@ macro_rules! setter {
         }
     };
 }
+pub(crate) use setter;
 
 impl DdpgParams {
     setter!(hidden: Vec<usize>);

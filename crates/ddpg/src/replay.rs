@@ -164,15 +164,14 @@ impl ReplayBuffer {
     /// An empty buffer, or a batch of other dimensions.
     pub fn sample(&self, rng: &mut dyn Rng, batch: &mut Batch) -> Result<(), DdpgError> {
         if self.len == 0 {
-            return Err(DdpgError::Length { what: "replay buffer (sampling)", got: 0, expected: 1 });
+            return Err(rl_core::LengthError { what: "replay buffer (sampling)", got: 0, expected: 1 }.into());
         }
         let (s, a) = (self.state_dim, self.action_dim);
         if batch.states.len() != batch.size * s || batch.actions.len() != batch.size * a {
-            return Err(DdpgError::Length {
-                what: "batch states",
-                got: batch.states.len(),
-                expected: batch.size * s,
-            });
+            let expected = batch.size * s;
+            return Err(
+                rl_core::LengthError { what: "batch states", got: batch.states.len(), expected }.into()
+            );
         }
         for b in 0..batch.size {
             let i = rng.random_range(0..self.len);
@@ -260,13 +259,16 @@ mod tests {
     fn rejects_bad_transitions() {
         let mut b = ReplayBuffer::new(3, 2, 1).unwrap();
         let e = b.push(&t(&[0.0], &[0.0], 0.0, &[0.0, 0.0], false)).unwrap_err();
-        assert!(matches!(e, DdpgError::Length { what: "state", got: 1, expected: 2 }));
+        assert!(matches!(e, DdpgError::Length(rl_core::LengthError { what: "state", got: 1, expected: 2 })));
         let e = b.push(&t(&[0.0, 0.0], &[f32::NAN], 0.0, &[0.0, 0.0], false)).unwrap_err();
-        assert!(matches!(e, DdpgError::NonFinite { what: "action", index: 0, .. }));
+        assert!(matches!(e, DdpgError::NonFinite(rl_core::NonFiniteError { what: "action", index: 0, .. })));
         let e = b.push(&t(&[0.0, 0.0], &[0.0], f32::INFINITY, &[0.0, 0.0], false)).unwrap_err();
-        assert!(matches!(e, DdpgError::NonFinite { what: "reward", .. }));
+        assert!(matches!(e, DdpgError::NonFinite(rl_core::NonFiniteError { what: "reward", .. })));
         let e = b.push(&t(&[0.0, 0.0], &[0.0], 0.0, &[0.0, f32::NAN], false)).unwrap_err();
-        assert!(matches!(e, DdpgError::NonFinite { what: "next_state", index: 1, .. }));
+        assert!(matches!(
+            e,
+            DdpgError::NonFinite(rl_core::NonFiniteError { what: "next_state", index: 1, .. })
+        ));
         assert!(b.is_empty());
         assert!(matches!(ReplayBuffer::new(0, 1, 1), Err(DdpgError::ZeroDim { .. })));
     }

@@ -349,11 +349,11 @@ fn malformed_inputs_are_errors() {
     let mut rng = stream(0, "x");
     assert!(matches!(
         ag.act(&[0.0, 0.0], Mode::Greedy, &mut rng),
-        Err(AgentError::Length { what: "state", got: 2, expected: 3 })
+        Err(AgentError::Length(rl_core::LengthError { what: "state", got: 2, expected: 3 }))
     ));
     assert!(matches!(
         ag.act(&[0.0, f32::NAN, 0.0], Mode::Explore, &mut rng),
-        Err(AgentError::NonFinite { what: "state", index: 1, .. })
+        Err(AgentError::NonFinite(rl_core::NonFiniteError { what: "state", index: 1, .. }))
     ));
     let t = Transition {
         state: &[0.0; 3],
@@ -362,7 +362,10 @@ fn malformed_inputs_are_errors() {
         next_state: &[0.0; 3],
         terminated: false,
     };
-    assert!(matches!(ag.observe(t), Err(AgentError::NonFinite { what: "reward", .. })));
+    assert!(matches!(
+        ag.observe(t),
+        Err(AgentError::NonFinite(rl_core::NonFiniteError { what: "reward", .. }))
+    ));
     let t = Transition {
         state: &[0.0; 3],
         action: &[0.0],
@@ -370,7 +373,10 @@ fn malformed_inputs_are_errors() {
         next_state: &[0.0; 3],
         terminated: false,
     };
-    assert!(matches!(ag.observe(t), Err(AgentError::Length { what: "action", got: 1, expected: 2 })));
+    assert!(matches!(
+        ag.observe(t),
+        Err(AgentError::Length(rl_core::LengthError { what: "action", got: 1, expected: 2 }))
+    ));
     assert!(matches!(
         Ddpg::new(small().check().unwrap(), 0, 1, &mut rng),
         Err(DdpgError::ZeroDim { what: "state_dim" })

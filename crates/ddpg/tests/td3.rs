@@ -265,14 +265,17 @@ fn acting_follows_ddpg_s_rule_and_checks_inputs() {
     assert_eq!(ag.explore_steps(), 3);
     assert!(matches!(
         ag.act(&[0.0, 0.0], Mode::Greedy, &mut rng),
-        Err(AgentError::Length { what: "state", got: 2, expected: 3 })
+        Err(AgentError::Length(rl_core::LengthError { what: "state", got: 2, expected: 3 }))
     ));
     assert!(matches!(
         ag.act(&[0.0, f32::INFINITY, 0.0], Mode::Explore, &mut rng),
-        Err(AgentError::NonFinite { what: "state", index: 1, .. })
+        Err(AgentError::NonFinite(rl_core::NonFiniteError { what: "state", index: 1, .. }))
     ));
     let bad = tr(&[0.0; 3], &[0.0, 0.0], 0.0, &[0.0, f32::NAN, 0.0], false);
-    assert!(matches!(ag.observe(bad), Err(AgentError::NonFinite { what: "next_state", index: 1, .. })));
+    assert!(matches!(
+        ag.observe(bad),
+        Err(AgentError::NonFinite(rl_core::NonFiniteError { what: "next_state", index: 1, .. }))
+    ));
     assert!(matches!(
         Td3::new(small().check().unwrap(), 3, 0, &mut rng),
         Err(DdpgError::ZeroDim { what: "action_dim" })

@@ -37,7 +37,8 @@ pub enum FuzzyArtError {
     /// `input_dim` is zero.
     #[error("input_dim must be at least 1")]
     ZeroInputDim,
-    /// A slice has the wrong length (`what`: `input`, `output` or `weight`).
+    /// A slice has the wrong length (`what`: `input`, `output` or `weight`). Its own variant, not
+    /// rl-core's `LengthError`, so that clustering without the `rl` feature needs no rl-core.
     #[error("{what} has length {got}, expected {expected}")]
     Length {
         /// What was checked.

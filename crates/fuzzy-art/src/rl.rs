@@ -30,7 +30,9 @@ impl From<FuzzyResonance<f32>> for Resonance {
 impl From<FuzzyArtError> for ClusterError {
     fn from(e: FuzzyArtError) -> Self {
         match e {
-            FuzzyArtError::Length { what, got, expected } => ClusterError::Length { what, got, expected },
+            FuzzyArtError::Length { what, got, expected } => {
+                rl_core::LengthError { what, got, expected }.into()
+            }
             FuzzyArtError::InputOutOfRange { index, value } => ClusterError::InputOutOfRange { index, value },
             FuzzyArtError::Empty => ClusterError::Empty,
             FuzzyArtError::UnknownCategory { category, count } => {

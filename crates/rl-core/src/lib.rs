@@ -12,7 +12,10 @@ mod spec;
 pub use agent::{Agent, ExtraLosses, Mode, Transition, UpdateStats};
 pub use cluster::{Clusterer, Resonance};
 pub use env::{Env, Step, StepInfo, check_action};
-pub use error::{AgentError, BoxError, ClusterError, EnvError, PersistError};
+pub use error::{
+    AgentError, BoxError, ClusterError, EnvError, LengthError, NonFiniteError, PersistError, VectorError,
+    check_finite, check_len,
+};
 pub use persist::Persist;
 pub use rand::Rng;
 pub use spec::{EnvSpec, SpecError};

@@ -46,25 +46,11 @@ pub enum SpecError {
         field: &'static str,
     },
     /// A slice has the wrong length.
-    #[error("{what} has length {got}, expected {expected}")]
-    Length {
-        /// What was checked.
-        what: &'static str,
-        /// Length found.
-        got: usize,
-        /// Length wanted.
-        expected: usize,
-    },
+    #[error(transparent)]
+    Length(#[from] crate::LengthError),
     /// A value is NaN or infinite.
-    #[error("{what}[{index}] is not finite: {value}")]
-    NonFinite {
-        /// What was checked.
-        what: &'static str,
-        /// Index of the bad value.
-        index: usize,
-        /// The value.
-        value: Real,
-    },
+    #[error(transparent)]
+    NonFinite(#[from] crate::NonFiniteError),
 }
 
 impl EnvSpec {
@@ -114,17 +100,19 @@ impl EnvSpec {
     /// Wrong lengths, or a NaN/infinite observation (named by index).
     pub fn normalise_into(&self, obs: &[Real], out: &mut [Real]) -> Result<usize, SpecError> {
         if obs.len() != self.obs_dim {
-            return Err(SpecError::Length { what: "observation", got: obs.len(), expected: self.obs_dim });
+            return Err(
+                crate::LengthError { what: "observation", got: obs.len(), expected: self.obs_dim }.into()
+            );
         }
         if out.len() != self.obs_dim {
-            return Err(SpecError::Length { what: "output", got: out.len(), expected: self.obs_dim });
+            return Err(crate::LengthError { what: "output", got: out.len(), expected: self.obs_dim }.into());
         }
         let mut clipped = 0;
         for (index, ((o, &x), (&lo, &hi))) in
             out.iter_mut().zip(obs).zip(self.obs_low.iter().zip(&self.obs_high)).enumerate()
         {
             if !x.is_finite() {
-                return Err(SpecError::NonFinite { what: "observation", index, value: x });
+                return Err(crate::NonFiniteError { what: "observation", index, value: f64::from(x) }.into());
             }
             let u = (x - lo) / (hi - lo);
             *o = if u < 0.0 {

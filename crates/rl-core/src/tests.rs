@@ -151,7 +151,10 @@ fn normalise_maps_bounds_and_counts_clips() {
     assert_eq!(spec.normalise_into(&[30.0, 0.0, 25.0], &mut out).unwrap(), 1);
     assert_eq!(out, [0.5, 0.5, 1.0]);
     let err = spec.normalise_into(&[30.0, f32::INFINITY, 15.0], &mut out).unwrap_err();
-    assert_eq!(err, SpecError::NonFinite { what: "observation", index: 1, value: f32::INFINITY });
+    assert_eq!(
+        err,
+        SpecError::NonFinite(NonFiniteError { what: "observation", index: 1, value: f64::INFINITY })
+    );
 }
 
 #[test]

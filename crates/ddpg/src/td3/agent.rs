@@ -1,7 +1,7 @@
 //! The TD3 agent (Fujimoto et al. 2018, Algorithm 1).
 
 use rand::Rng;
-use rl_core::{AgentError, Mode, Real, Transition, UpdateStats};
+use rl_core::{Mode, Real, Transition, UpdateStats};
 
 use crate::adam::Adam;
 use crate::error::DdpgError;
@@ -356,38 +356,4 @@ impl Td3 {
     }
 }
 
-impl rl_core::Agent for Td3 {
-    fn state_dim(&self) -> usize {
-        self.state_dim
-    }
-
-    fn action_dim(&self) -> usize {
-        self.action_dim
-    }
-
-    fn begin_episode(&mut self) {
-        self.explorer.noise.reset();
-    }
-
-    fn act(&mut self, state: &[Real], mode: Mode, rng: &mut dyn Rng) -> Result<Vec<Real>, AgentError> {
-        let mut out = vec![0.0; self.action_dim];
-        self.act_into(state, mode, rng, &mut out)?;
-        Ok(out)
-    }
-
-    fn observe(&mut self, transition: Transition<'_>) -> Result<(), AgentError> {
-        Ok(self.observe_transition(&transition)?)
-    }
-
-    fn update(&mut self, rng: &mut dyn Rng) -> Result<Option<UpdateStats>, AgentError> {
-        Ok(self.update_step(rng)?)
-    }
-
-    fn save(&self, dir: &std::path::Path) -> Result<(), AgentError> {
-        Ok(self.save_model(dir)?)
-    }
-
-    fn load(&mut self, dir: &std::path::Path) -> Result<(), AgentError> {
-        Ok(self.load_model(dir)?)
-    }
-}
+crate::agent::delegate_agent!(Td3);

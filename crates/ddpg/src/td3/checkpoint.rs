@@ -9,10 +9,7 @@ use rl_core::persist::{
 use rl_core::{Persist, PersistError};
 use serde::{Deserialize, Serialize};
 
-use crate::checkpoint::{
-    MODEL_FORMAT_VERSION, ModelMetadata, STATE_FORMAT_VERSION, WEIGHTS_FILE, load_model_files, net_meta,
-    save_model_files,
-};
+use crate::checkpoint::{ModelMetadata, STATE_FORMAT_VERSION, load_model_files, save_model_files};
 use crate::error::{DdpgError, format_err};
 use crate::td3::Td3;
 
@@ -29,17 +26,14 @@ impl Td3 {
     /// The metadata [`Td3::save_model`] writes (`algorithm` "td3"; `critic` is the shape of each
     /// of the two critics).
     pub fn model_metadata(&self) -> ModelMetadata {
-        ModelMetadata {
-            format_version: MODEL_FORMAT_VERSION,
-            algorithm: "td3".into(),
-            state_dim: self.state_dim,
-            action_dim: self.action_dim,
-            hidden: self.params.hidden.clone(),
-            actor: net_meta(&self.actor),
-            critic: net_meta(&self.critic1),
-            weights_file: WEIGHTS_FILE.into(),
-            layout: LAYOUT.into(),
-        }
+        let dims = (self.state_dim, self.action_dim);
+        crate::checkpoint::model_metadata(
+            "td3",
+            dims,
+            &self.params.hidden,
+            (&self.actor, &self.critic1),
+            LAYOUT,
+        )
     }
 
     /// Writes the online actor and both critics to `dir/model.safetensors` (tensors

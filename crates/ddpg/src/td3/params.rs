@@ -68,33 +68,8 @@ impl Default for Td3Params {
     }
 }
 
-/// Parameters that passed [`Td3Params::check`].
-#[derive(Clone, Debug, PartialEq)]
-pub struct Td3ValidParams(Td3Params);
-
-impl Td3ValidParams {
-    /// The checked values.
-    pub fn params(&self) -> &Td3Params {
-        &self.0
-    }
-}
-
-impl std::ops::Deref for Td3ValidParams {
-    type Target = Td3Params;
-    fn deref(&self) -> &Td3Params {
-        &self.0
-    }
-}
-
-macro_rules! setter {
-    ($name:ident: $ty:ty) => {
-        #[doc = concat!("Sets `", stringify!($name), "`.")]
-        pub fn $name(mut self, v: $ty) -> Self {
-            self.$name = v;
-            self
-        }
-    };
-}
+crate::params::valid_params!(Td3ValidParams, Td3Params);
+use crate::params::setter;
 
 impl Td3Params {
     setter!(hidden: Vec<usize>);

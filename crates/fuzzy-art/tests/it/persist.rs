@@ -132,7 +132,11 @@ fn clusterer_errors_map_to_rl_core() {
     ));
     assert!(matches!(
         art.learn(&[0.5]),
-        Err(fuzzy_art::rl_core::ClusterError::Length { got: 1, expected: 2, .. })
+        Err(fuzzy_art::rl_core::ClusterError::Length(fuzzy_art::rl_core::LengthError {
+            got: 1,
+            expected: 2,
+            ..
+        }))
     ));
     let r = art.learn(&[0.25, 0.5]).unwrap();
     assert_eq!((r.category, r.created, r.resonant, r.match_value), (0, true, true, 1.0));
