@@ -163,7 +163,7 @@ pub fn submit(study: &Study, req: &SubmitRequest<'_>) -> Result<SubmitOutcome, R
 pub enum RunState {
     /// `result.json` is there.
     Finished,
-    /// Failed; the last line of its error.
+    /// Failed; the last line of its error (the innermost cause).
     Failed(String),
     /// Has a checkpoint at this step.
     Checkpoint(u64),
@@ -213,8 +213,9 @@ fn state_of(run: &Path) -> Result<RunState, RunnerError> {
         return Ok(RunState::Finished);
     }
     if let Ok(text) = std::fs::read_to_string(run.join(ERROR_FILE)) {
-        let first = text.lines().next().unwrap_or("").to_string();
-        return Ok(RunState::Failed(first));
+        // The last line is the innermost cause.
+        let last = text.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("").to_string();
+        return Ok(RunState::Failed(last));
     }
     if run.join(CHECKPOINT).is_file() {
         return Ok(RunState::Checkpoint(crate::checkpoint_step(&run.join(CHECKPOINT))?));

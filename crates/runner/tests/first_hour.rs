@@ -152,3 +152,48 @@ fn an_unfinished_run_points_at_its_best_model() {
     let ok = bin().arg("eval").arg(&run).args(["--model", "best", "--episodes", "1"]).output().unwrap();
     assert!(ok.status.success(), "{ok:?}");
 }
+
+#[test]
+fn status_tells_each_runs_state() {
+    let d = tmp("status");
+    let exp = quick_run(&d, Some("1500"));
+    // One run failed (its error kept beside it), one finished, one stopped with a checkpoint.
+    std::fs::write(exp.join("FARTDDPG/seed-0/error.txt"), "FARTDDPG/seed-0: evaluation\ncaused by: boom\n")
+        .unwrap();
+    let ok = bin()
+        .arg("run")
+        .arg(quick())
+        .args(["--seeds", "1", "--steps", "2000", "--quiet", "--out"])
+        .arg(&d)
+        .args(["--only", "DDPG/seed-0"])
+        .output()
+        .unwrap();
+    assert!(ok.status.success(), "{ok:?}");
+    assert_eq!(String::from_utf8(ok.stdout).unwrap().trim(), "DDPG/seed-0: finished");
+    let again = bin()
+        .arg("run")
+        .arg(quick())
+        .args(["--seeds", "1", "--steps", "2000", "--quiet", "--out"])
+        .arg(&d)
+        .args(["--only", "DDPG/seed-0"])
+        .output()
+        .unwrap();
+    assert_eq!(String::from_utf8(again.stdout).unwrap().trim(), "DDPG/seed-0: already finished");
+    let out = bin().arg("status").arg(&exp).output().unwrap();
+    assert!(out.status.success(), "{out:?}");
+    let text = String::from_utf8(out.stdout).unwrap();
+    let line = |label: &str| {
+        text.lines().find(|l| l.starts_with(label)).unwrap_or_else(|| panic!("{text}")).to_string()
+    };
+    assert!(line("DDPG/seed-0 ").ends_with(" finished"), "{text}");
+    assert!(line("FARTDDPG/seed-0 ").ends_with(" failed: caused by: boom"), "{text}");
+    assert!(line("curiosity-FARTDDPG/seed-0 ").ends_with(" checkpoint at step 1500"), "{text}");
+    assert_eq!(
+        text.lines().last().unwrap(),
+        "3 runs: 1 finished, 1 with a checkpoint, 1 failed, 0 started without a checkpoint, 0 not started"
+    );
+    let bad = bin().arg("run").arg(quick()).args(["--only", "DDPG/seed-9"]).output().unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    let err = String::from_utf8(bad.stderr).unwrap();
+    assert!(err.contains("has no run \"DDPG/seed-9\": --only takes ARM/seed-K, e.g. DDPG/seed-0"), "{err}");
+}
