@@ -160,25 +160,20 @@ fn status_tells_each_runs_state() {
     // One run failed (its error kept beside it), one finished, one stopped with a checkpoint.
     std::fs::write(exp.join("FARTDDPG/seed-0/error.txt"), "FARTDDPG/seed-0: evaluation\ncaused by: boom\n")
         .unwrap();
-    let ok = bin()
-        .arg("run")
-        .arg(quick())
-        .args(["--seeds", "1", "--steps", "2000", "--quiet", "--out"])
-        .arg(&d)
-        .args(["--only", "DDPG/seed-0"])
-        .output()
-        .unwrap();
-    assert!(ok.status.success(), "{ok:?}");
-    assert_eq!(String::from_utf8(ok.stdout).unwrap().trim(), "DDPG/seed-0: finished");
-    let again = bin()
-        .arg("run")
-        .arg(quick())
-        .args(["--seeds", "1", "--steps", "2000", "--quiet", "--out"])
-        .arg(&d)
-        .args(["--only", "DDPG/seed-0"])
-        .output()
-        .unwrap();
-    assert_eq!(String::from_utf8(again.stdout).unwrap().trim(), "DDPG/seed-0: already finished");
+    let only = || {
+        let o = bin()
+            .arg("run")
+            .arg(quick())
+            .args(["--seeds", "1", "--steps", "2000", "--quiet", "--out"])
+            .arg(&d)
+            .args(["--only", "DDPG/seed-0"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{o:?}");
+        String::from_utf8(o.stdout).unwrap().trim().to_string()
+    };
+    assert_eq!(only(), "DDPG/seed-0: finished");
+    assert_eq!(only(), "DDPG/seed-0: already finished");
     let out = bin().arg("status").arg(&exp).output().unwrap();
     assert!(out.status.success(), "{out:?}");
     let text = String::from_utf8(out.stdout).unwrap();

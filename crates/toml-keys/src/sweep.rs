@@ -161,7 +161,7 @@ impl Sweep {
             all.iter().map(|s| Point { name: point_name(s, short), settings: s.clone() }).collect()
         };
         let mut points = named(true);
-        if has_duplicate(&points) {
+        if first_duplicate(&points).is_some() {
             points = named(false);
         }
         if let Some((a, b)) = first_duplicate(&points) {
@@ -220,10 +220,6 @@ fn flatten_grid(
         prefix.pop();
     }
     Ok(())
-}
-
-fn has_duplicate(points: &[Point]) -> bool {
-    first_duplicate(points).is_some()
 }
 
 fn first_duplicate(points: &[Point]) -> Option<(usize, usize)> {
