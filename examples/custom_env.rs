@@ -14,7 +14,7 @@ use std::sync::atomic::AtomicBool;
 use rl_core::persist::{read_value, write_value};
 use rl_core::rng::stream;
 use rl_core::{Env, EnvError, EnvSpec, Persist, PersistError, Real, Step, StepInfo};
-use runner::{EnvContext, EnvFactory, FieldError, Overrides, Registry, RunOptions, RunnerError, config};
+use runner::{EnvContext, EnvFactory, FieldError, Overrides, Registry, RunOptions, config};
 
 const CONFIG: &str = r#"
 name = "custom-env"
@@ -114,16 +114,16 @@ impl DriftConfig {
 }
 
 impl EnvFactory for DriftConfig {
-    fn train_env(&self) -> Result<Box<dyn Env>, RunnerError> {
+    fn train_env(&self) -> Result<Box<dyn Env>, runner::BuildError> {
         Ok(self.env(self.drift))
     }
-    fn eval_env(&self) -> Result<Box<dyn Env>, RunnerError> {
+    fn eval_env(&self) -> Result<Box<dyn Env>, runner::BuildError> {
         Ok(self.env(self.drift))
     }
     fn layouts(&self) -> Vec<String> {
         (1..=self.test_drifts.len()).map(|k| format!("drift:{k}")).collect()
     }
-    fn layout_env(&self, layout: &str) -> Result<Box<dyn Env>, RunnerError> {
+    fn layout_env(&self, layout: &str) -> Result<Box<dyn Env>, runner::BuildError> {
         let k: usize = layout.strip_prefix("drift:").and_then(|k| k.parse().ok()).unwrap_or(0);
         let known = self.layouts();
         let d = k.checked_sub(1).and_then(|i| self.test_drifts.get(i));

@@ -2,8 +2,8 @@
 
 use std::path::Path;
 
-use runner::envs::torcs::TorcsSection;
 use runner::{Overrides, Registry, ValidExperiment, config};
+use torcs_link::experiment::TorcsSection;
 
 fn load(path: &Path) -> ValidExperiment {
     config::load(path, &Overrides::default(), &Registry::default()).unwrap_or_else(|e| panic!("{e}"))

@@ -3,9 +3,9 @@
 
 use std::path::Path;
 
-use runner::envs::torcs::TorcsSection;
 use runner::metrics::{GENERALIZATION_HEADER, METRICS_HEADER};
 use runner::{Experiment, Overrides, Registry, RunStatus, config, write_report};
+use torcs_link::experiment::TorcsSection;
 
 use crate::{run, run_dirs, tmp, valid, without_wall};
 

@@ -1,10 +1,12 @@
 //! [`ReportSpec`]: what the report needs to know about an experiment besides its result files
 //! (written by the runner as `<experiment dir>/report-spec.json` when a run starts).
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeSet;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
+
+pub use rl_core::experiment::{BaselineSpec, EnvKind};
 
 use crate::ReportError;
 
@@ -39,25 +41,6 @@ pub struct ReportSpec {
     pub paper_table: Option<PaperTable>,
     /// The scripted baseline policy's scores, if the experiment has one.
     pub baseline: Option<BaselineSpec>,
-}
-
-/// The environment of an experiment.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum EnvKind {
-    /// The 2D obstacle world (Table 3, eq. 13, Figs. 4–6).
-    Sim2d,
-    /// torcs-link's loopback kinematic simulator speaking SCR (not TORCS).
-    TorcsSimulator,
-    /// A real TORCS (or vtorcs) server (Table 4, eq. 15, Figs. 7–9).
-    Torcs,
-}
-
-impl EnvKind {
-    /// A TORCS-shaped experiment (Table 4 and Figs. 7–9), simulator or not.
-    pub fn is_torcs(self) -> bool {
-        !matches!(self, Self::Sim2d)
-    }
 }
 
 /// `[eval]` of the experiment.
@@ -124,16 +107,6 @@ pub enum PaperTable {
     Table3,
     /// Table 4, TORCS generalization.
     Table4,
-}
-
-/// The scripted baseline policy's mean return per layout.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct BaselineSpec {
-    /// The policy's name (sim2d: `reactive`).
-    pub name: String,
-    /// Mean return per layout (the same episodes and seeds as the arms' generalization test).
-    pub per_layout: BTreeMap<String, f64>,
 }
 
 /// The family of a layout name: the text before its last `:` (the whole name without one).

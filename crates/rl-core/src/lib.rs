@@ -4,6 +4,7 @@ mod agent;
 mod cluster;
 mod env;
 mod error;
+pub mod experiment;
 pub mod io;
 pub mod persist;
 pub mod rng;

@@ -10,9 +10,10 @@ use rl_core::rng::RlRng;
 use rl_core::{Agent, Clusterer};
 
 use crate::config::{ClustererConfig, Experiment};
-use crate::factory::{EnvContext, EnvFactory, Factory};
+use crate::factory::Factory;
 use crate::registry::AgentBuilder;
 use crate::{BuildError, FieldError, Registry, RunnerError};
+use rl_core::experiment::{EnvContext, EnvFactory};
 
 /// An experiment whose every section passed its check, with the builders of its components.
 pub struct ValidExperiment {

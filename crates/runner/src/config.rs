@@ -165,7 +165,7 @@ impl Experiment {
         self.env.keys().next().map(String::as_str)
     }
 
-    /// The section `[env.<tag>]` as `C` (e.g. `runner::envs::torcs::TorcsSection`), if it is there.
+    /// The section `[env.<tag>]` as `C` (e.g. `torcs_link::experiment::TorcsSection`), if it is there.
     ///
     /// # Errors
     /// The section does not deserialise as `C`.

@@ -2,6 +2,8 @@
 
 use std::path::PathBuf;
 
+pub use rl_core::experiment::{BuildError, FieldError};
+
 /// A configuration file could not be read, parsed or validated.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -49,98 +51,6 @@ pub enum ConfigError {
 
 fn key_prefix(key: &str) -> String {
     if key.is_empty() { String::new() } else { format!("key `{key}`: ") }
-}
-
-/// A problem found while checking an experiment: the dotted key at fault and what is wrong.
-///
-/// Section builders (a registry entry) name keys relative to their section (`max_steps` in
-/// `[env.sim2d]`); the runner prefixes the section's path. [`FieldError::root`] names a key of the
-/// whole document instead (`report.baseline`).
-#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("{}{message}", key_prefix(key))]
-pub struct FieldError {
-    /// Dotted key (`arms[1].clusterer.fuzzy_art.vigilance`); empty for the section itself.
-    pub key: String,
-    /// What is wrong and what is allowed.
-    pub message: String,
-    root: bool,
-}
-
-impl FieldError {
-    /// A problem at `key`, relative to the section being checked.
-    pub fn new(key: impl Into<String>, message: impl std::fmt::Display) -> Self {
-        Self { key: key.into(), message: message.to_string(), root: false }
-    }
-
-    /// A problem at `key`, a key of the whole document.
-    pub fn root(key: impl Into<String>, message: impl std::fmt::Display) -> Self {
-        Self { root: true, ..Self::new(key, message) }
-    }
-
-    /// The error with its key placed under `section` (unless it is a document key).
-    pub fn within(self, section: &str) -> Self {
-        if self.root {
-            return self;
-        }
-        let key = match self.key.as_str() {
-            "" => section.to_string(),
-            k if k.starts_with('[') => format!("{section}{k}"),
-            k => format!("{section}.{k}"),
-        };
-        Self { key, ..self }
-    }
-}
-
-/// A component of a run could not be built.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum BuildError {
-    /// A constructor failed (`what`: the component, e.g. `agent`, `env.torcs`).
-    #[error("{what}: {source}")]
-    Component {
-        /// The component (a config key where there is one).
-        what: String,
-        /// The constructor's error.
-        source: Box<dyn std::error::Error + Send + Sync>,
-    },
-    /// A layout the environment does not have.
-    #[error("unknown layout {layout:?}: this experiment has {}", known.join(", "))]
-    UnknownLayout {
-        /// The name asked for.
-        layout: String,
-        /// The names it has.
-        known: Vec<String>,
-    },
-    /// A command that needs another environment (e.g. `render` draws sim2d runs only).
-    #[error("{command} needs an [env.{needs}] experiment, this one is [env.{found}]")]
-    WrongEnv {
-        /// The command.
-        command: &'static str,
-        /// The environment it needs.
-        needs: &'static str,
-        /// The experiment's environment.
-        found: String,
-    },
-    /// An agent whose dimensions do not fit the run.
-    #[error("arm {arm}: the agent takes (state, action) lengths {got:?}, the run needs {needs:?}")]
-    Dimensions {
-        /// Index of the arm.
-        arm: usize,
-        /// The agent's (state, action) lengths.
-        got: (usize, usize),
-        /// The run's.
-        needs: (usize, usize),
-    },
-}
-
-impl BuildError {
-    /// A failed constructor of `what`.
-    pub fn component(
-        what: impl Into<String>,
-        e: impl Into<Box<dyn std::error::Error + Send + Sync>>,
-    ) -> Self {
-        Self::Component { what: what.into(), source: e.into() }
-    }
 }
 
 /// Failure of a run or an experiment.

@@ -210,7 +210,7 @@ fn execute(
         });
     }
     // Environments built from here on (real TORCS) log their server's output into this run.
-    crate::job::set_run_dir(Some(dir.clone()));
+    rl_core::experiment::set_run_dir(Some(dir.clone()));
     let mut run = if dir.join(CHECKPOINT).exists() {
         if !opts.resume {
             return Err(RunnerError::RunDir {
@@ -326,7 +326,7 @@ pub fn run_experiments(
         for job in 0..opts.jobs.max(1).min(all.len()) {
             let (next, all, results, bars, failed, label) = (&next, &all, &results, &bars, &failed, &label);
             s.spawn(move || {
-                crate::job::set_job(job);
+                rl_core::experiment::set_job(job);
                 loop {
                     let i = next.fetch_add(1, Ordering::SeqCst);
                     if i >= all.len() || opts.stop.load(Ordering::Relaxed) {

@@ -485,7 +485,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
         }
         Command::Render { run_dir, output, layout, model, seed } => {
             let (reward, steps, collided) =
-                runner::envs::sim2d::render_run(&run_dir, model, layout.as_deref(), seed, &output)?;
+                runner::render::render_run(&run_dir, model, layout.as_deref(), seed, &output)?;
             outln!(
                 "wrote {} ({steps} steps{})",
                 output.display(),

@@ -11,7 +11,7 @@ use rl_core::rng::RlRng;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-use crate::factory::{EnvContext, EnvFactory};
+use rl_core::experiment::{EnvContext, EnvFactory};
 use toml_keys::locate;
 
 use crate::{BuildError, FieldError, RunnerError};
@@ -45,8 +45,8 @@ impl std::fmt::Debug for Registry {
 impl Default for Registry {
     fn default() -> Self {
         Self::empty()
-            .env("sim2d", crate::envs::sim2d::build)
-            .env("torcs", crate::envs::torcs::build)
+            .env("sim2d", sim2d::experiment::build)
+            .env("torcs", torcs_link::experiment::build)
             .agent("ddpg", ddpg_entry)
             .agent("td3", td3_entry)
     }

@@ -2,8 +2,8 @@
 
 use std::path::{Path, PathBuf};
 
-use runner::envs::torcs::TorcsSection;
-use runner::{ArmKind, ConfigError, EnvFactory, Overrides, Registry, RunnerError, ValidExperiment, config};
+use runner::{ArmKind, ConfigError, EnvFactory, Overrides, Registry, ValidExperiment, config};
+use torcs_link::experiment::TorcsSection;
 
 const BASE: &str = "name = \"t\"\nseeds = [0, 1]\n[train]\nsteps = 100\n[eval]\nevery = 50\n\
                     [env.sim2d]\n[[arms]]\nname = \"DDPG\"\n[[arms]]\nname = \"FART\"\n\
@@ -257,16 +257,16 @@ impl Default for Toy {
 fn registered_environments_are_checked_and_located_like_built_in_ones() {
     struct NoEnvs;
     impl EnvFactory for NoEnvs {
-        fn train_env(&self) -> Result<Box<dyn rl_core::Env>, RunnerError> {
+        fn train_env(&self) -> Result<Box<dyn rl_core::Env>, runner::BuildError> {
             unimplemented!("not built in this test")
         }
-        fn eval_env(&self) -> Result<Box<dyn rl_core::Env>, RunnerError> {
+        fn eval_env(&self) -> Result<Box<dyn rl_core::Env>, runner::BuildError> {
             unimplemented!("not built in this test")
         }
         fn layouts(&self) -> Vec<String> {
             vec!["toy:1".into()]
         }
-        fn layout_env(&self, _: &str) -> Result<Box<dyn rl_core::Env>, RunnerError> {
+        fn layout_env(&self, _: &str) -> Result<Box<dyn rl_core::Env>, runner::BuildError> {
             unimplemented!("not built in this test")
         }
     }

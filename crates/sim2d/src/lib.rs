@@ -5,6 +5,7 @@ pub mod builtin;
 mod config;
 mod env;
 mod error;
+pub mod experiment;
 mod geometry;
 mod layout;
 #[cfg(feature = "render")]

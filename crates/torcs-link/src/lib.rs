@@ -6,6 +6,8 @@ mod config;
 mod env;
 pub mod episode;
 mod error;
+pub mod experiment;
+pub mod launch;
 pub mod number;
 mod output;
 pub mod process;

@@ -1,8 +1,8 @@
 //! Real-TORCS launches: `${prefix}`, paths relative to the config, and what keeps one from running.
 use std::path::{Path, PathBuf};
 
-use runner::envs::launch::{PREFIX_VAR, resolve, runnable};
 use torcs_link::LaunchConfig;
+use torcs_link::launch::{PREFIX_VAR, resolve, runnable};
 
 fn launch(program: &str, args: &[&str]) -> LaunchConfig {
     let args: Vec<String> = args.iter().map(|a| format!("{a:?}")).collect();

@@ -3,7 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
-use torcs_link::{LaunchConfig, TorcsConfig};
+pub use rl_core::experiment::NotRunnable;
+
+use crate::{LaunchConfig, TorcsConfig};
 
 /// Environment variable naming the TORCS installation prefix; it overrides `[env.torcs] prefix`.
 pub const PREFIX_VAR: &str = "ARTPILOT_TORCS";
@@ -14,23 +16,6 @@ pub const PREFIX_TOKEN: &str = "${prefix}";
 /// The placeholder replaced by the job's server port in launch arguments (a server, such as
 /// `scr-sim`, that takes its port on the command line; TORCS takes it from the race file).
 pub const PORT_TOKEN: &str = "${port}";
-
-/// A problem that keeps a valid configuration from running on this machine.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct NotRunnable {
-    /// Dotted key (e.g. `env.torcs.train.launch.program`).
-    pub key: String,
-    /// The value after expansion.
-    pub value: String,
-    /// Why it cannot run.
-    pub reason: String,
-}
-
-impl std::fmt::Display for NotRunnable {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "not runnable here: {} = {:?}: {}", self.key, self.value, self.reason)
-    }
-}
 
 /// The effective TORCS prefix: `ARTPILOT_TORCS` if set and not empty, else the config's `prefix`.
 pub fn prefix(configured: Option<&str>) -> Option<String> {
@@ -189,7 +174,7 @@ pub fn for_job(
             let src = PathBuf::from(&l.args[i]);
             let xml =
                 std::fs::read_to_string(&src).map_err(|e| format!("race file {}: {e}", src.display()))?;
-            let xml = torcs_link::race_file_for_index(&xml, u32::from(k))
+            let xml = crate::race_file_for_index(&xml, u32::from(k))
                 .map_err(|e| format!("race file {}: {e}", src.display()))?;
             let stem = src.file_stem().and_then(|s| s.to_str()).unwrap_or("race");
             let dst = races_dir.join(format!("{stem}.car{k}.xml"));

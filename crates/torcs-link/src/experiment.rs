@@ -1,5 +1,5 @@
-//! `[env.torcs]`: the TORCS environments of an experiment (training, evaluation, test track), built
-//! from `torcs_link::TorcsConfig`s.
+//! `[env.torcs]` as a runner's environment section: the TORCS environments of an experiment
+//! (training, evaluation, test track), built from [`TorcsConfig`]s.
 //!
 //! Generalization rows ("Index" 1..=`test_runs`) are repeated runs on the one test track: index `i`,
 //! episode `k` resets with seed `eval.seed + (i − 1)·generalization_episodes + k`, which the loopback
@@ -12,7 +12,7 @@
 //! environment of that job shares the job's server slot, and an environment that resets takes the
 //! slot over (dropping, and so killing, the previous owner's TORCS process group). The training
 //! episode in progress at a record is therefore cut by the evaluation episodes and restarted
-//! afterwards (`EnvFactory::shares_server`). Launch paths are resolved by [`super::launch`].
+//! afterwards (`EnvFactory::shares_server`). Launch paths are resolved by [`crate::launch`].
 
 use std::collections::BTreeMap;
 use std::io::{Read, Write};
@@ -20,18 +20,18 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
+use rl_core::experiment::{BuildError, EnvContext, EnvFactory, EnvFacts, EnvKind, FieldError, NotRunnable};
 use rl_core::{Env, EnvError, EnvSpec, Persist, PersistError, Real, Step};
 use serde::{Deserialize, Serialize};
-use torcs_link::{TorcsConfig, TorcsEnv, TrackShape, ValidTorcsConfig};
 
-use crate::factory::{EnvContext, EnvFactory, EnvFacts};
-use crate::{BuildError, FieldError, RunnerError};
+use crate::launch;
+use crate::{TorcsConfig, TorcsEnv, TrackShape, ValidTorcsConfig};
 
 /// `[env.torcs]`: the training environment, the test environment and the number of test rows.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TorcsSection {
-    /// `[env.torcs.train]`: the training (and evaluation) environment, a `torcs_link::TorcsConfig`.
+    /// `[env.torcs.train]`: the training (and evaluation) environment, a [`TorcsConfig`].
     pub train: TorcsConfig,
     /// With `train.simulator`: the test track (the test environment is `train` with this track).
     #[serde(default)]
@@ -53,16 +53,16 @@ impl TorcsSection {
     /// folder of the config file).
     ///
     /// # Errors
-    /// A [`super::launch::NotRunnable`] when `${prefix}` is used and no prefix is known.
-    pub fn resolved(&self, base: &Path) -> Result<Self, super::launch::NotRunnable> {
-        let prefix = super::launch::prefix(self.prefix.as_deref());
+    /// A [`NotRunnable`] when `${prefix}` is used and no prefix is known.
+    pub fn resolved(&self, base: &Path) -> Result<Self, NotRunnable> {
+        let prefix = launch::prefix(self.prefix.as_deref());
         let mut out = self.clone();
         for (name, cfg) in [("train", Some(&mut out.train)), ("test", out.test.as_mut())] {
             if let Some(cfg) = cfg
                 && let Some(l) = &cfg.launch
             {
                 let key = format!("env.torcs.{name}.launch");
-                cfg.launch = Some(super::launch::resolve(l, prefix.as_deref(), base, &key)?);
+                cfg.launch = Some(launch::resolve(l, prefix.as_deref(), base, &key)?);
             }
         }
         Ok(out)
@@ -70,7 +70,7 @@ impl TorcsSection {
 
     /// Why the section cannot run on this machine, with launch paths resolved against `base`
     /// (empty: it can, as far as programs and files go).
-    pub fn not_runnable(&self, base: &Path) -> Vec<super::launch::NotRunnable> {
+    pub fn not_runnable(&self, base: &Path) -> Vec<NotRunnable> {
         let resolved = match self.resolved(base) {
             Ok(r) => r,
             Err(e) => return vec![e],
@@ -78,7 +78,7 @@ impl TorcsSection {
         let mut out = Vec::new();
         for (name, cfg) in [("train", Some(&resolved.train)), ("test", resolved.test.as_ref())] {
             if let Some(l) = cfg.and_then(|c| c.launch.as_ref()) {
-                out.extend(super::launch::runnable(l, &format!("env.torcs.{name}.launch")));
+                out.extend(launch::runnable(l, &format!("env.torcs.{name}.launch")));
             }
         }
         out
@@ -89,12 +89,11 @@ fn default_test_runs() -> u32 {
     10
 }
 
-fn field_of(e: &torcs_link::ParamsError) -> &'static str {
+fn field_of(e: &crate::ParamsError) -> &'static str {
     match e {
-        torcs_link::ParamsError::OutOfRange { field, .. }
-        | torcs_link::ParamsError::BadText { field, .. }
-        | torcs_link::ParamsError::Inconsistent { field, .. } => field,
-        _ => "",
+        crate::ParamsError::OutOfRange { field, .. }
+        | crate::ParamsError::BadText { field, .. }
+        | crate::ParamsError::Inconsistent { field, .. } => field,
     }
 }
 
@@ -137,8 +136,11 @@ fn check(c: &TorcsSection) -> Result<(ValidTorcsConfig, ValidTorcsConfig, String
     Ok((train, test, name))
 }
 
-/// The registry entry: checks `[env.torcs]` (and that `report.baseline` is absent).
-pub(crate) fn build(c: TorcsSection, ctx: &EnvContext<'_>) -> Result<Box<dyn EnvFactory>, FieldError> {
+/// Checks `[env.torcs]` (and that `report.baseline` is absent) and returns the experiment's environments.
+///
+/// # Errors
+/// The key at fault and what is wrong.
+pub fn build(c: TorcsSection, ctx: &EnvContext<'_>) -> Result<Box<dyn EnvFactory>, FieldError> {
     // An unresolvable `${prefix}` is a "not runnable here" problem, not a schema error: `check`
     // reports it and `run` refuses before building (`EnvFactory::not_runnable`).
     let (train, test, test_name) = check(&c.resolved(ctx.base_dir).unwrap_or_else(|_| c.clone()))?;
@@ -189,16 +191,16 @@ struct TorcsEnvs {
     /// Where per-job race files go (`<experiment>/torcs-races`).
     races_dir: PathBuf,
     next_id: AtomicU64,
-    not_runnable: Vec<super::launch::NotRunnable>,
+    not_runnable: Vec<NotRunnable>,
 }
 
-fn torcs_err(e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> RunnerError {
-    BuildError::component("env.torcs", e).into()
+fn torcs_err(e: impl Into<rl_core::BoxError>) -> BuildError {
+    BuildError::component("env.torcs", e)
 }
 
 impl TorcsEnvs {
     /// `role` names the server log (`server-<role>.log` in the run directory).
-    fn env(&self, cfg: &ValidTorcsConfig, shift: u64, role: &str) -> Result<Box<dyn Env>, RunnerError> {
+    fn env(&self, cfg: &ValidTorcsConfig, shift: u64, role: &str) -> Result<Box<dyn Env>, BuildError> {
         let id = self.next_id.fetch_add(1, Ordering::Relaxed);
         let probe = |cfg: &ValidTorcsConfig| TorcsEnv::new(cfg.clone()).map_err(torcs_err);
         let (inner, spec, cfg) = match &self.slots {
@@ -209,9 +211,9 @@ impl TorcsEnvs {
             }
             // Building a TorcsEnv without a simulator contacts nothing: only its spec is kept.
             Some(slots) => {
-                let job = crate::job::job();
-                let log = crate::job::run_dir().map(|d| d.join(format!("server-{role}.log")));
-                let cfg = super::launch::for_job(cfg.get(), job, &self.races_dir, log)
+                let job = rl_core::experiment::job();
+                let log = rl_core::experiment::run_dir().map(|d| d.join(format!("server-{role}.log")));
+                let cfg = launch::for_job(cfg.get(), job, &self.races_dir, log)
                     .and_then(|c| c.check().map_err(|e| e.to_string()))
                     .map_err(torcs_err)?;
                 let slot = Arc::clone(
@@ -225,11 +227,11 @@ impl TorcsEnvs {
 }
 
 impl EnvFactory for TorcsEnvs {
-    fn train_env(&self) -> Result<Box<dyn Env>, RunnerError> {
+    fn train_env(&self) -> Result<Box<dyn Env>, BuildError> {
         self.env(&self.train, 0, "train")
     }
 
-    fn eval_env(&self) -> Result<Box<dyn Env>, RunnerError> {
+    fn eval_env(&self) -> Result<Box<dyn Env>, BuildError> {
         self.env(&self.train, 0, "eval")
     }
 
@@ -239,7 +241,7 @@ impl EnvFactory for TorcsEnvs {
     }
 
     /// The environment of test row `layout` (`<track>:i`).
-    fn layout_env(&self, layout: &str) -> Result<Box<dyn Env>, RunnerError> {
+    fn layout_env(&self, layout: &str) -> Result<Box<dyn Env>, BuildError> {
         let i = layout
             .strip_prefix(&self.test_name)
             .and_then(|r| r.strip_prefix(':'))
@@ -254,15 +256,12 @@ impl EnvFactory for TorcsEnvs {
         self.slots.is_some()
     }
 
-    fn facts(&self, _episodes: u32, _seed: u64) -> Result<EnvFacts, RunnerError> {
+    fn facts(&self, _episodes: u32, _seed: u64) -> Result<EnvFacts, BuildError> {
         let sim = self.train.get().simulator.is_some();
-        Ok(EnvFacts {
-            kind: if sim { report::EnvKind::TorcsSimulator } else { report::EnvKind::Torcs },
-            baseline: None,
-        })
+        Ok(EnvFacts { kind: if sim { EnvKind::TorcsSimulator } else { EnvKind::Torcs }, baseline: None })
     }
 
-    fn not_runnable(&self) -> Vec<super::launch::NotRunnable> {
+    fn not_runnable(&self) -> Vec<NotRunnable> {
         self.not_runnable.clone()
     }
 }
