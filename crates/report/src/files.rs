@@ -84,6 +84,33 @@ pub fn write_metrics(path: &Path, rows: &[MetricsRow]) -> Result<(), ReportError
     rl_core::io::write_atomic(path, s.as_bytes()).map_err(|e| ReportError::io(path, e))
 }
 
+/// The mean of one extra loss of the agent (TD3: `q2_loss`) over the updates since the previous
+/// record: a row of `extra_losses.csv` (`step,loss,mean`, written when the agent reports any).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LossRow {
+    /// Step of the record.
+    pub step: u64,
+    /// The loss's name.
+    pub loss: String,
+    /// Its mean over the updates that reported it.
+    pub mean: f64,
+}
+
+/// The header of `extra_losses.csv`.
+pub const LOSSES_HEADER: &str = "step,loss,mean";
+
+/// Writes `extra_losses.csv` atomically.
+///
+/// # Errors
+/// I/O.
+pub fn write_losses(path: &Path, rows: &[LossRow]) -> Result<(), ReportError> {
+    let mut s = format!("{LOSSES_HEADER}\n");
+    for r in rows {
+        s.push_str(&format!("{},{},{}\n", r.step, r.loss, r.mean));
+    }
+    rl_core::io::write_atomic(path, s.as_bytes()).map_err(|e| ReportError::io(path, e))
+}
+
 /// The cells of one CSV line, with their 1-based columns, checked against the header's names.
 struct Cells<'a> {
     path: &'a Path,

@@ -9,6 +9,7 @@ pub mod io;
 pub mod persist;
 pub mod rng;
 mod spec;
+pub mod trail;
 
 pub use agent::{Agent, ExtraLosses, Mode, Transition, UpdateStats};
 pub use cluster::{Clusterer, Resonance};

@@ -4,53 +4,10 @@
 
 use std::path::{Path, PathBuf};
 
-use serde::{Deserialize, Serialize};
-use slurm_array::{ArrayJob, SlurmConfig, single_script};
+use slurm_array::{AfterJob, ArrayJob, SLURM_DIR, SlurmConfig, Submission, Submissions};
 
 use crate::experiment::ERROR_FILE;
 use crate::{CHECKPOINT, RunnerError, Study};
-
-/// The folder of an experiment directory that holds the sbatch scripts, task logs and job ids.
-pub const SLURM_DIR: &str = "slurm";
-
-/// One submission: its arrays (job id and the task labels by index) and the report job.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Submission {
-    /// (array job id, task labels in index order) per array.
-    pub arrays: Vec<(String, Vec<String>)>,
-    /// The report job's id.
-    pub report: String,
-}
-
-/// Every submission made from a directory (`slurm/jobs.json`), oldest first.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Submissions {
-    /// The submissions.
-    pub submissions: Vec<Submission>,
-}
-
-impl Submissions {
-    /// Reads `<dir>/slurm/jobs.json` (empty if absent).
-    ///
-    /// # Errors
-    /// A malformed file.
-    pub fn read(dir: &Path) -> Result<Self, RunnerError> {
-        let path = dir.join(SLURM_DIR).join("jobs.json");
-        match std::fs::read_to_string(&path) {
-            Ok(t) => serde_json::from_str(&t)
-                .map_err(|e| RunnerError::Results { path: path.clone(), message: e.to_string() }),
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(Self::default()),
-            Err(e) => Err(RunnerError::io(path, e)),
-        }
-    }
-
-    fn write(&self, dir: &Path) -> Result<(), RunnerError> {
-        let path = dir.join(SLURM_DIR).join("jobs.json");
-        let text = serde_json::to_string_pretty(self)
-            .map_err(|e| RunnerError::Results { path: path.clone(), message: e.to_string() })?;
-        rl_core::io::write_atomic(&path, (text + "\n").as_bytes()).map_err(|e| RunnerError::io(&path, e))
-    }
-}
 
 /// What `artpilot submit` was asked.
 #[derive(Clone, Debug)]
@@ -109,52 +66,17 @@ pub fn submit(study: &Study, req: &SubmitRequest<'_>) -> Result<SubmitOutcome, R
         resources: req.resources.clone(),
         log_dir: slurm.clone(),
     };
-    let mut scripts = Vec::new();
-    for (k, range) in job.chunks().into_iter().enumerate() {
-        scripts.push((slurm.join(format!("array-{k}.sbatch")), job.script(range)));
-    }
-    let report_cmd = [exe.display().to_string(), "report".into(), dir.display().to_string()];
-    let report_res = SlurmConfig { cpus_per_task: Some(1), ..req.resources.clone() };
-    let report =
-        single_script(&format!("{name}-report"), &report_cmd, &report_res, &slurm.join("report-%j.out"));
-    scripts.push((slurm.join("report.sbatch"), report));
+    let report_cmd = vec![exe.display().to_string(), "report".into(), dir.display().to_string()];
+    let resources = SlurmConfig { cpus_per_task: Some(1), ..req.resources.clone() };
+    let after = AfterJob { name: format!("{name}-report"), command: report_cmd, resources };
+    let scripts = slurm_array::submission::scripts(&job, &after);
     if req.dry_run || tasks.is_empty() {
         return Ok(SubmitOutcome { tasks, scripts, submitted: None });
     }
-    // Two tasks of one run at once would corrupt it: earlier submissions must be done.
-    let before = Submissions::read(&dir)?;
-    let ids: Vec<String> =
-        before.submissions.iter().flat_map(|s| s.arrays.iter().map(|(id, _)| id.clone())).collect();
     let fail = |e: slurm_array::SlurmError| RunnerError::Slurm(e.to_string());
-    if let Some(q) = slurm_array::queue(&ids).map_err(fail)?
-        && !q.is_empty()
-    {
-        let mut jobs: Vec<&str> = q.iter().map(|t| t.job.as_str()).collect();
-        jobs.dedup();
-        return Err(RunnerError::Slurm(format!(
-            "{} task(s) of earlier submissions for {} are still queued or running (job {}): wait for them \
-             or scancel them first",
-            q.len(),
-            dir.display(),
-            jobs.join(", ")
-        )));
-    }
+    Submissions::read(&dir).and_then(|s| s.check_idle(&dir)).map_err(fail)?;
     study.prepare()?;
-    std::fs::create_dir_all(&slurm).map_err(|e| RunnerError::io(&slurm, e))?;
-    for (path, text) in &scripts {
-        rl_core::io::write_atomic(path, text.as_bytes()).map_err(|e| RunnerError::io(path, e))?;
-    }
-    let mut arrays = Vec::new();
-    for (range, (path, _)) in job.chunks().into_iter().zip(&scripts) {
-        arrays.push((slurm_array::sbatch(path, &[]).map_err(fail)?, tasks[range].to_vec()));
-    }
-    let ids: Vec<String> = arrays.iter().map(|(id, _)| id.clone()).collect();
-    let (report_path, _) = scripts.last().ok_or_else(|| RunnerError::Slurm("no report script".into()))?;
-    let report = slurm_array::sbatch(report_path, &ids).map_err(fail)?;
-    let submission = Submission { arrays, report };
-    let mut all = before;
-    all.submissions.push(submission.clone());
-    all.write(&dir)?;
+    let submission = slurm_array::submission::submit(&dir, &job, &scripts).map_err(fail)?;
     Ok(SubmitOutcome { tasks, scripts, submitted: Some(submission) })
 }
 
@@ -230,31 +152,12 @@ fn state_of(run: &Path) -> Result<RunState, RunnerError> {
 /// A directory that is not an experiment or sweep, or malformed files.
 pub fn status(dir: &Path) -> Result<(Vec<RunLine>, bool), RunnerError> {
     let labels = expected_runs(dir)?;
-    let subs = Submissions::read(dir)?;
-    let ids: Vec<String> =
-        subs.submissions.iter().flat_map(|s| s.arrays.iter().map(|(id, _)| id.clone())).collect();
-    let queue = if ids.is_empty() {
-        None
-    } else {
-        slurm_array::queue(&ids).map_err(|e| RunnerError::Slurm(e.to_string()))?
-    };
+    let fail = |e: slurm_array::SlurmError| RunnerError::Slurm(e.to_string());
+    let queue = Submissions::read(dir).and_then(|s| s.queued()).map_err(fail)?;
     let mut lines = Vec::new();
     for label in labels {
         let state = state_of(&dir.join(&label))?;
-        let queued = queue.as_ref().and_then(|q| {
-            q.iter().find_map(|t| {
-                let (_, tasks) =
-                    subs.submissions.iter().flat_map(|s| &s.arrays).find(|(id, _)| *id == t.job)?;
-                let at = if t.state == "RUNNING" {
-                    format!("on {}", t.where_or_why)
-                } else {
-                    t.where_or_why.clone()
-                };
-                (tasks.get(t.index?)? == &label).then(|| {
-                    format!("{} {at} (job {}_{})", t.state.to_lowercase(), t.job, t.index.unwrap_or(0))
-                })
-            })
-        });
+        let queued = queue.as_ref().and_then(|q| q.get(&label).cloned());
         lines.push(RunLine { label, state, queued });
     }
     Ok((lines, queue.is_some()))

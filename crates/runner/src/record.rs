@@ -7,6 +7,7 @@ use rl_core::rng::stream;
 use rl_core::{Agent, Clusterer, EnvSpec};
 use serde::{Deserialize, Serialize};
 
+pub use crate::metrics::LossRow;
 use crate::metrics::{self, MetricsRow};
 use crate::train::Run;
 use crate::{Factory, RunnerError};
@@ -18,30 +19,6 @@ pub struct Best {
     pub step: u64,
     /// Its avg_episode_reward.
     pub reward: f64,
-}
-
-/// The mean of one extra loss of the agent (TD3: `q2_loss`) over the updates since the previous
-/// record: a row of `extra_losses.csv` (`step,loss,mean`, written when the agent reports any).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct LossRow {
-    /// Step of the record.
-    pub step: u64,
-    /// The loss's name.
-    pub loss: String,
-    /// Its mean over the updates that reported it.
-    pub mean: f64,
-}
-
-/// The header of `extra_losses.csv`.
-pub const LOSSES_HEADER: &str = "step,loss,mean";
-
-/// Writes `extra_losses.csv` atomically.
-fn write_losses(path: &Path, rows: &[LossRow]) -> Result<(), RunnerError> {
-    let mut s = format!("{LOSSES_HEADER}\n");
-    for r in rows {
-        s.push_str(&format!("{},{},{}\n", r.step, r.loss, r.mean));
-    }
-    rl_core::io::write_atomic(path, s.as_bytes()).map_err(|e| RunnerError::io(path, e))
 }
 
 impl Run {
@@ -78,7 +55,7 @@ impl Run {
     pub(crate) fn write_records(&self) -> Result<(), RunnerError> {
         metrics::write_metrics(&self.plan.dir.join("metrics.csv"), &self.rows)?;
         if !self.losses.is_empty() {
-            write_losses(&self.plan.dir.join("extra_losses.csv"), &self.losses)?;
+            metrics::write_losses(&self.plan.dir.join("extra_losses.csv"), &self.losses)?;
         }
         Ok(())
     }

@@ -6,6 +6,10 @@ use std::process::Command;
 
 use serde::{Deserialize, Serialize};
 
+pub mod submission;
+
+pub use submission::{AfterJob, SLURM_DIR, Submission, Submissions};
+
 /// Tasks of one array job at most (Slurm's default `MaxArraySize` is 1001: indices 0–1000).
 pub const MAX_ARRAY_TASKS: usize = 1000;
 
@@ -208,6 +212,40 @@ pub enum SlurmError {
         /// What it printed.
         printed: String,
     },
+    /// A script or record file could not be read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The failure.
+        source: std::io::Error,
+    },
+    /// `slurm/jobs.json` is malformed.
+    #[error("{}: {message}", path.display())]
+    Record {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// Tasks of earlier submissions from the directory are still queued or running.
+    #[error(
+        "{tasks} task(s) of earlier submissions for {} are still queued or running (job {}): wait for them \
+         or scancel them first",
+        dir.display(),
+        jobs.join(", ")
+    )]
+    Busy {
+        /// How many tasks.
+        tasks: usize,
+        /// The directory.
+        dir: PathBuf,
+        /// Their job ids.
+        jobs: Vec<String>,
+    },
+    /// A submission without scripts.
+    #[error("nothing to submit: no scripts")]
+    NoScripts,
 }
 
 fn run(program: &'static str, args: &[&str]) -> Result<String, SlurmError> {

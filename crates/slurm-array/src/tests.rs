@@ -127,3 +127,69 @@ fn sbatch_and_squeue_output() {
     assert_eq!(q[2].index, None);
     assert_eq!(q[1].where_or_why, "(Resources)");
 }
+
+#[test]
+fn queued_tasks_are_named_by_their_labels() {
+    use crate::submission::{Submission, Submissions};
+    let subs = Submissions {
+        submissions: vec![Submission {
+            arrays: vec![("41".into(), vec!["A/seed-1".into(), "A/seed-2".into()])],
+            report: "42".into(),
+        }],
+    };
+    let q = parse_queue(
+        "41|1|RUNNING|node7\n41|0|PENDING|Resources\n42|N/A|PENDING|Dependency\n99|0|RUNNING|x\n",
+    );
+    let m = subs.labels_of(&q);
+    assert_eq!(m.len(), 2, "{m:?}");
+    assert_eq!(m["A/seed-2"], "running on node7 (job 41_1)");
+    assert_eq!(m["A/seed-1"], "pending Resources (job 41_0)");
+}
+
+#[test]
+fn a_submission_has_one_script_per_array_and_one_after_them() {
+    use crate::submission::{AfterJob, scripts};
+    let job = ArrayJob {
+        name: "x".into(),
+        command: vec!["/bin/echo".into()],
+        tasks: (0..2500).map(|i| format!("t{i}")).collect(),
+        resources: SlurmConfig::default(),
+        log_dir: "/d/slurm".into(),
+    };
+    let after = AfterJob {
+        name: "x-report".into(),
+        command: vec!["/bin/true".into()],
+        resources: SlurmConfig::default(),
+    };
+    let s = scripts(&job, &after);
+    let names: Vec<String> = s.iter().map(|(p, _)| p.display().to_string()).collect();
+    assert_eq!(
+        names,
+        [
+            "/d/slurm/array-0.sbatch",
+            "/d/slurm/array-1.sbatch",
+            "/d/slurm/array-2.sbatch",
+            "/d/slurm/report.sbatch"
+        ]
+    );
+    assert!(s[2].1.contains("#SBATCH --array=0-499\n"), "{}", s[2].1);
+    assert!(s[3].1.contains("exec /bin/true\n") && s[3].1.contains("--output=/d/slurm/report-%j.out"));
+}
+
+#[test]
+fn submissions_round_trip_and_a_missing_record_is_empty() {
+    use crate::submission::{Submission, Submissions};
+    let dir = std::env::temp_dir().join(format!("slurm-array-subs-{}", std::process::id()));
+    assert_eq!(Submissions::read(&dir).unwrap(), Submissions::default());
+    std::fs::create_dir_all(dir.join("slurm")).unwrap();
+    std::fs::write(dir.join("slurm/jobs.json"), "{\"submissions\": 3}").unwrap();
+    let e = Submissions::read(&dir).unwrap_err().to_string();
+    assert!(e.contains("jobs.json") && e.contains("invalid type"), "{e}");
+    let s = Submissions {
+        submissions: vec![Submission { arrays: vec![("7".into(), vec!["a".into()])], report: "8".into() }],
+    };
+    std::fs::write(dir.join("slurm/jobs.json"), serde_json::to_string(&s).unwrap()).unwrap();
+    assert_eq!(Submissions::read(&dir).unwrap(), s);
+    assert_eq!(s.array_ids(), ["7"]);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
