@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use crate::{ConfigError, FieldError, Registry, ValidExperiment};
-use toml_keys::locate;
 
 /// One experiment: an environment, a training budget, an evaluation cadence, the agent and the arms.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -191,8 +190,7 @@ impl Experiment {
 /// # Errors
 /// [`ConfigError`] naming the file, line, key and what is allowed.
 pub fn load(path: &Path, overrides: &Overrides, registry: &Registry) -> Result<ValidExperiment, ConfigError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|source| ConfigError::Read { path: path.to_path_buf(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::read(path, source))?;
     parse(&text, path, overrides, registry)
 }
 
@@ -219,18 +217,7 @@ pub(crate) fn parse_with(
     registry: &Registry,
     edit: impl FnOnce(&mut Experiment),
 ) -> Result<ValidExperiment, ConfigError> {
-    let mut exp: Experiment = toml::from_str(text).map_err(|e| {
-        let span = e.span().unwrap_or(0..0);
-        let (line, column) = locate::line_col(text, span.start);
-        ConfigError::Parse {
-            path: path.to_path_buf(),
-            line,
-            column,
-            key: locate::dotted(&locate::path_at(text, span.start)),
-            message: e.message().to_string(),
-            snippet: locate::snippet(text, span),
-        }
-    })?;
+    let mut exp: Experiment = toml::from_str(text).map_err(|e| ConfigError::parse(text, path, &e))?;
     exp.apply(overrides);
     // Absolute, so that resolved paths stay valid in a server that changes its directory (TORCS).
     let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
@@ -241,7 +228,5 @@ pub(crate) fn parse_with(
 
 /// A check's error placed at its key in `text` (line 0 when the key is absent and a default applies).
 pub(crate) fn located(text: &str, path: &Path, e: FieldError) -> ConfigError {
-    let segs = locate::parse_path(&e.key);
-    let (line, column) = locate::span_of(text, &segs).map_or((0, 0), |s| locate::line_col(text, s.start));
-    ConfigError::Invalid { path: path.to_path_buf(), line, column, key: e.key, message: e.message }
+    ConfigError::invalid(text, path, e.key, e.message)
 }

@@ -3,55 +3,7 @@
 use std::path::PathBuf;
 
 pub use rl_core::experiment::{BuildError, FieldError};
-
-/// A configuration file could not be read, parsed or validated.
-#[derive(Debug, thiserror::Error)]
-#[non_exhaustive]
-pub enum ConfigError {
-    /// The file could not be read.
-    #[error("cannot read config file {}: {source}", path.display())]
-    Read {
-        /// The file.
-        path: PathBuf,
-        /// The I/O error.
-        source: std::io::Error,
-    },
-    /// The file is not valid TOML, or a key is unknown, misspelt, missing or of the wrong type.
-    #[error("{}:{line}:{column}: {}{message}{snippet}", path.display(), key_prefix(key))]
-    Parse {
-        /// The file.
-        path: PathBuf,
-        /// 1-based line.
-        line: usize,
-        /// 1-based column.
-        column: usize,
-        /// Dotted key path (e.g. `arms[1].clusterer.fuzzy_art.vigilance`), empty for the whole file.
-        key: String,
-        /// What is wrong and what is allowed.
-        message: String,
-        /// The offending line with a caret, prefixed by a newline (or empty).
-        snippet: String,
-    },
-    /// A value parsed but is out of range or inconsistent.
-    #[error("{}:{line}:{column}: {}{message}", path.display(), key_prefix(key))]
-    Invalid {
-        /// The file.
-        path: PathBuf,
-        /// 1-based line of the key, or of its nearest table in the file when a default is at fault
-        /// (0: neither is in the file).
-        line: usize,
-        /// 1-based column.
-        column: usize,
-        /// Dotted key path.
-        key: String,
-        /// What is wrong and what is allowed.
-        message: String,
-    },
-}
-
-fn key_prefix(key: &str) -> String {
-    if key.is_empty() { String::new() } else { format!("key `{key}`: ") }
-}
+pub use toml_keys::ConfigError;
 
 /// Failure of a run or an experiment.
 #[derive(Debug, thiserror::Error)]

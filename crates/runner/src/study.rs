@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use report::sweep::{PointSpec, Select, SweepSpec};
-use toml_keys::{Setting, Sweep, SweepError, line_col};
+use toml_keys::{Setting, Sweep, SweepError};
 
 use crate::config::{self, Experiment};
 use crate::{ConfigError, Overrides, Registry, ValidExperiment};
@@ -92,20 +92,12 @@ impl Study {
 /// [`ConfigError`] naming the file, line, key and what is allowed; for a sweep point, the line of
 /// the setting at fault and its key and value.
 pub fn load(path: &Path, overrides: &Overrides, registry: &Registry) -> Result<Study, ConfigError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|source| ConfigError::Read { path: path.to_path_buf(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| ConfigError::read(path, source))?;
     parse(&text, path, overrides, registry)
 }
 
-fn at(
-    text: &str,
-    path: &Path,
-    origin: &str,
-    span: Option<std::ops::Range<usize>>,
-    message: String,
-) -> ConfigError {
-    let (line, column) = span.map_or((0, 0), |s| line_col(text, s.start));
-    ConfigError::Invalid { path: path.to_path_buf(), line, column, key: origin.to_string(), message }
+fn at(text: &str, path: &Path, origin: &str, span: Option<std::ops::Range<usize>>, m: String) -> ConfigError {
+    ConfigError::at(text, path, origin.to_string(), span, m)
 }
 
 fn sweep_error(text: &str, path: &Path, e: SweepError) -> ConfigError {
