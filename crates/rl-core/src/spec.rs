@@ -99,14 +99,8 @@ impl EnvSpec {
     /// # Errors
     /// Wrong lengths, or a NaN/infinite observation (named by index).
     pub fn normalise_into(&self, obs: &[Real], out: &mut [Real]) -> Result<usize, SpecError> {
-        if obs.len() != self.obs_dim {
-            return Err(
-                crate::LengthError { what: "observation", got: obs.len(), expected: self.obs_dim }.into()
-            );
-        }
-        if out.len() != self.obs_dim {
-            return Err(crate::LengthError { what: "output", got: out.len(), expected: self.obs_dim }.into());
-        }
+        crate::check_len("observation", obs.len(), self.obs_dim)?;
+        crate::check_len("output", out.len(), self.obs_dim)?;
         let mut clipped = 0;
         for (index, ((o, &x), (&lo, &hi))) in
             out.iter_mut().zip(obs).zip(self.obs_low.iter().zip(&self.obs_high)).enumerate()

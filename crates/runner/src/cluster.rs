@@ -74,9 +74,10 @@ pub fn submit(study: &Study, req: &SubmitRequest<'_>) -> Result<SubmitOutcome, R
         return Ok(SubmitOutcome { tasks, scripts, submitted: None });
     }
     let fail = |e: slurm_array::SlurmError| RunnerError::Slurm(e.to_string());
-    Submissions::read(&dir).and_then(|s| s.check_idle(&dir)).map_err(fail)?;
+    let before = Submissions::read(&dir).map_err(fail)?;
+    before.check_idle(&dir).map_err(fail)?;
     study.prepare()?;
-    let submission = slurm_array::submission::submit(&dir, &job, &scripts).map_err(fail)?;
+    let submission = before.submit(&dir, &job, &scripts).map_err(fail)?;
     Ok(SubmitOutcome { tasks, scripts, submitted: Some(submission) })
 }
 

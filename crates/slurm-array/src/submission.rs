@@ -109,18 +109,8 @@ impl Submissions {
     }
 }
 
-/// Writes `text` to `path` through a synced temporary file beside it, then renames it.
 fn write_atomic(path: &Path, text: &str) -> Result<(), SlurmError> {
-    use std::io::Write as _;
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
-    let r = std::fs::File::create(&tmp)
-        .and_then(|mut f| f.write_all(text.as_bytes()).and_then(|()| f.sync_all()))
-        .and_then(|()| std::fs::rename(&tmp, path));
-    if r.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    r.map_err(io(path))
+    rl_core::io::write_atomic(path, text.as_bytes()).map_err(io(path))
 }
 
 /// The job that runs once every array has ended: name, command and resources.
@@ -146,26 +136,32 @@ pub fn scripts(job: &ArrayJob, after: &AfterJob) -> Vec<(PathBuf, String)> {
     out
 }
 
-/// Writes `scripts` (from [`scripts`]) and submits them: the arrays, then the last script after all
-/// of them (`afterany`); the submission is added to `<dir>/slurm/jobs.json`.
-///
-/// # Errors
-/// I/O, or sbatch failing.
-pub fn submit(dir: &Path, job: &ArrayJob, scripts: &[(PathBuf, String)]) -> Result<Submission, SlurmError> {
-    let before = Submissions::read(dir)?;
-    std::fs::create_dir_all(&job.log_dir).map_err(io(&job.log_dir))?;
-    for (path, text) in scripts {
-        write_atomic(path, text)?;
+impl Submissions {
+    /// Writes `scripts` (from [`scripts`]) and submits them: the arrays, then the last script after
+    /// all of them (`afterany`); the submission is added to this record (read from `dir`), which is
+    /// written back to `<dir>/slurm/jobs.json`.
+    ///
+    /// # Errors
+    /// I/O, or sbatch failing.
+    pub fn submit(
+        mut self,
+        dir: &Path,
+        job: &ArrayJob,
+        scripts: &[(PathBuf, String)],
+    ) -> Result<Submission, SlurmError> {
+        std::fs::create_dir_all(&job.log_dir).map_err(io(&job.log_dir))?;
+        for (path, text) in scripts {
+            write_atomic(path, text)?;
+        }
+        let mut arrays = Vec::new();
+        for (range, (path, _)) in job.chunks().into_iter().zip(scripts) {
+            arrays.push((sbatch(path, &[])?, job.tasks[range].to_vec()));
+        }
+        let ids: Vec<String> = arrays.iter().map(|(id, _)| id.clone()).collect();
+        let (last, _) = scripts.last().ok_or(SlurmError::NoScripts)?;
+        let submission = Submission { arrays, report: sbatch(last, &ids)? };
+        self.submissions.push(submission.clone());
+        self.write(dir)?;
+        Ok(submission)
     }
-    let mut arrays = Vec::new();
-    for (range, (path, _)) in job.chunks().into_iter().zip(scripts) {
-        arrays.push((sbatch(path, &[])?, job.tasks[range].to_vec()));
-    }
-    let ids: Vec<String> = arrays.iter().map(|(id, _)| id.clone()).collect();
-    let (last, _) = scripts.last().ok_or(SlurmError::NoScripts)?;
-    let submission = Submission { arrays, report: sbatch(last, &ids)? };
-    let mut all = before;
-    all.submissions.push(submission.clone());
-    all.write(dir)?;
-    Ok(submission)
 }
