@@ -52,6 +52,14 @@ pub enum ReportError {
         /// What to do, prefixed by "; " (or empty).
         hint: String,
     },
+    /// A directory is not a run directory, or lacks what is asked of it (a saved model).
+    #[error("{}: {message}", path.display())]
+    RunDir {
+        /// The directory.
+        path: PathBuf,
+        /// What is wrong and what to do.
+        message: String,
+    },
     /// Drawing a figure failed.
     #[error("plot {}: {message}", path.display())]
     Plot {

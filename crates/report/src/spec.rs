@@ -215,15 +215,7 @@ impl ReportSpec {
                 },
             });
         }
-        let text = std::fs::read_to_string(&path).map_err(|e| ReportError::io(&path, e))?;
-        let spec: Self = serde_json::from_str(&text).map_err(|e| ReportError::Json {
-            path: path.clone(),
-            line: e.line(),
-            column: e.column(),
-            field: String::new(),
-            // serde_json appends " at line L column C", which the error already says.
-            message: e.to_string().split(" at line ").next().unwrap_or_default().to_string(),
-        })?;
+        let spec: Self = crate::json::read_json(&path)?;
         if let Some((field, message)) = spec.problems().into_iter().next() {
             return Err(ReportError::Json { path, line: 0, column: 0, field, message });
         }
@@ -236,15 +228,7 @@ impl ReportSpec {
     /// I/O failures.
     pub fn write(&self, dir: &Path) -> Result<std::path::PathBuf, ReportError> {
         let path = dir.join(SPEC_FILE);
-        let mut s = serde_json::to_string_pretty(self).map_err(|e| ReportError::Json {
-            path: path.clone(),
-            line: 0,
-            column: 0,
-            field: String::new(),
-            message: e.to_string(),
-        })?;
-        s.push('\n');
-        rl_core::io::write_atomic(&path, s.as_bytes()).map_err(|e| ReportError::io(&path, e))?;
+        crate::json::write_json(&path, self)?;
         Ok(path)
     }
 }

@@ -88,14 +88,7 @@ impl SweepSpec {
         if !path.is_file() {
             return Ok(None);
         }
-        let text = std::fs::read_to_string(&path).map_err(|e| ReportError::io(&path, e))?;
-        serde_json::from_str(&text).map(Some).map_err(|e| ReportError::Json {
-            path: path.clone(),
-            line: e.line(),
-            column: e.column(),
-            field: String::new(),
-            message: e.to_string().split(" at line ").next().unwrap_or_default().to_string(),
-        })
+        crate::json::read_json(&path).map(Some)
     }
 
     /// Writes `<dir>/sweep-spec.json` atomically.
@@ -234,15 +227,7 @@ pub fn sweep_markdown(r: &SweepReport) -> String {
 }
 
 fn write_json<T: Serialize>(path: &Path, v: &T) -> Result<PathBuf, ReportError> {
-    let mut text = serde_json::to_string_pretty(v).map_err(|e| ReportError::Json {
-        path: path.to_path_buf(),
-        line: 0,
-        column: 0,
-        field: String::new(),
-        message: e.to_string(),
-    })?;
-    text.push('\n');
-    rl_core::io::write_atomic(path, text.as_bytes()).map_err(|e| ReportError::io(path, e))?;
+    crate::json::write_json(path, v)?;
     Ok(path.to_path_buf())
 }
 

@@ -3,6 +3,7 @@
 mod agent;
 mod cluster;
 mod env;
+pub mod episode;
 mod error;
 pub mod experiment;
 pub mod io;

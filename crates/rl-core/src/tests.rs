@@ -221,3 +221,45 @@ fn atomic_write_replaces_whole_file_or_nothing() {
     assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "temp file cleaned up");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+fn line() -> Line {
+    Line { spec: EnvSpec::new(1, 1, vec![-5.0], vec![5.0]).unwrap(), x: 0.0 }
+}
+
+#[test]
+fn observe_state_normalises_then_takes_the_prototype() {
+    use crate::episode::{ComponentError, observe_state};
+    let spec = EnvSpec::new(1, 1, vec![0.0], vec![60.0]).unwrap();
+    let (mut unit, mut enc, mut out) = ([0.0], [9.0; 2], [0.0]);
+    // No clusterer: the state is the observation in [0, 1]; 75 is clipped to 1.
+    let r = observe_state(&spec, None, true, &[75.0], &mut unit, &mut enc, &mut out, "t").unwrap();
+    assert_eq!((r.0, r.1, out), (1, None, [1.0]));
+    let mut c = OneCategory;
+    let mut state = [0.0; 2];
+    let (clipped, res) =
+        observe_state(&spec, Some(&mut c), true, &[15.0], &mut unit, &mut enc, &mut state, "t").unwrap();
+    // 15 / 60 = 0.25, complement coded [0.25, 0.75]; the prototype of category 0 is [0.5, 0.5].
+    assert_eq!((clipped, res.map(|r| r.category), state, enc), (0, Some(0), [0.5, 0.5], [0.25, 0.75]));
+    // Classifying leaves `encoded` as it was.
+    enc = [9.0; 2];
+    observe_state(&spec, Some(&mut c), false, &[15.0], &mut unit, &mut enc, &mut state, "t").unwrap();
+    assert_eq!(enc, [9.0; 2]);
+    let e =
+        observe_state(&spec, None, true, &[f32::NAN], &mut unit, &mut enc, &mut out, "run 3").unwrap_err();
+    assert!(matches!(e, ComponentError::Spec(ref at, _) if at == "run 3"), "{e}");
+    assert!(e.to_string().starts_with("run 3: observation: "), "{e}");
+}
+
+#[test]
+fn greedy_episode_sums_the_external_reward_to_the_end() {
+    use crate::episode::{greedy_episode, greedy_episodes};
+    // Constant's greedy action is 0.5: x = 0.5 k, and the episode ends when x > 5, at k = 11.
+    let (mut env, mut agent) = (line(), Constant);
+    let mut seen = Vec::new();
+    let o = greedy_episode(&mut env, &mut agent, None, 4, "t", &mut |e: &Line| seen.push(e.x)).unwrap();
+    assert_eq!((o.reward, o.steps, o.collided, o.trail), (5.5, 11, false, None));
+    let want: Vec<Real> = (0..=11).map(|k| 0.5 * k as Real).collect();
+    assert_eq!(seen, want);
+    let all = greedy_episodes(&mut env, &mut agent, Some(&mut OneCategory), 3, 10, "t").unwrap();
+    assert_eq!(all.iter().map(|o| o.reward).collect::<Vec<_>>(), [5.5; 3]);
+}

@@ -12,14 +12,13 @@ use rl_core::{PersistError, Real};
 use serde::{Deserialize, Serialize};
 
 use crate::metrics::MetricsRow;
-use crate::record::{Best, LossRow};
-use crate::train::{Counters, Run, RunPlan, Streams};
+use crate::record::LossRow;
+use crate::train::{Best, Counters, Run, RunPlan, Streams};
 use crate::{Factory, RunnerError};
 
 const TAG: &[u8; 8] = b"ARTPRUN\0";
 const VERSION: u32 = 4;
-/// File name of a run's checkpoint.
-pub const CHECKPOINT: &str = "checkpoint.bin";
+pub use report::run_dir::CHECKPOINT;
 
 #[derive(Serialize, Deserialize)]
 struct Meta {

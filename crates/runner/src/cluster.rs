@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 
 use slurm_array::{AfterJob, ArrayJob, SLURM_DIR, SlurmConfig, Submission, Submissions};
 
-use crate::experiment::ERROR_FILE;
-use crate::{CHECKPOINT, RunnerError, Study};
+use crate::experiment::RESULT_FILE;
+use crate::{RunnerError, Study};
 
 /// What `artpilot submit` was asked.
 #[derive(Clone, Debug)]
@@ -47,7 +47,7 @@ pub fn submit(study: &Study, req: &SubmitRequest<'_>) -> Result<SubmitOutcome, R
     let tasks: Vec<String> = study
         .runs()
         .into_iter()
-        .filter(|(_, _, p)| !p.dir.join("result.json").is_file())
+        .filter(|(_, _, p)| !p.dir.join(RESULT_FILE).is_file())
         .map(|(label, _, _)| label)
         .collect();
     let exe = std::env::current_exe().map_err(|e| RunnerError::io("the artpilot binary", e))?;
@@ -81,20 +81,7 @@ pub fn submit(study: &Study, req: &SubmitRequest<'_>) -> Result<SubmitOutcome, R
     Ok(SubmitOutcome { tasks, scripts, submitted: Some(submission) })
 }
 
-/// Where one run stands.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub enum RunState {
-    /// `result.json` is there.
-    Finished,
-    /// Failed; the last line of its error (the innermost cause).
-    Failed(String),
-    /// Has a checkpoint at this step.
-    Checkpoint(u64),
-    /// Started (its `run.json` is there) but has no checkpoint yet.
-    Started,
-    /// Nothing of it is there.
-    NotStarted,
-}
+pub use report::run_dir::RunState;
 
 /// One run of a directory, with its Slurm task if one is queued.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -107,57 +94,18 @@ pub struct RunLine {
     pub queued: Option<String>,
 }
 
-/// The labels of every run an experiment or sweep directory should hold, from its specs.
-fn expected_runs(dir: &Path) -> Result<Vec<String>, RunnerError> {
-    let one = |d: &Path, prefix: &str| -> Result<Vec<String>, RunnerError> {
-        let spec = report::ReportSpec::read(d)?;
-        Ok(spec
-            .arms
-            .iter()
-            .flat_map(|a| spec.seeds.iter().map(move |s| format!("{prefix}{}/seed-{s}", a.name)))
-            .collect())
-    };
-    match report::sweep::SweepSpec::read(dir)? {
-        Some(s) => {
-            let mut v = Vec::new();
-            for p in &s.points {
-                for a in &s.arms {
-                    v.extend(s.seeds.iter().map(|k| format!("{}/{a}/seed-{k}", p.name)));
-                }
-            }
-            Ok(v)
-        }
-        None => one(dir, ""),
-    }
-}
-
-fn state_of(run: &Path) -> Result<RunState, RunnerError> {
-    if run.join("result.json").is_file() {
-        return Ok(RunState::Finished);
-    }
-    if let Ok(text) = std::fs::read_to_string(run.join(ERROR_FILE)) {
-        // The last line is the innermost cause.
-        let last = text.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("").to_string();
-        return Ok(RunState::Failed(last));
-    }
-    if run.join(CHECKPOINT).is_file() {
-        return Ok(RunState::Checkpoint(crate::checkpoint_step(&run.join(CHECKPOINT))?));
-    }
-    Ok(if run.join("run.json").is_file() { RunState::Started } else { RunState::NotStarted })
-}
-
 /// Every run of `dir` (`<output>/<name>`) and its state; Slurm's queue is read when `squeue` is
 /// on PATH and the directory has submissions. The bool says whether squeue was read.
 ///
 /// # Errors
 /// A directory that is not an experiment or sweep, or malformed files.
 pub fn status(dir: &Path) -> Result<(Vec<RunLine>, bool), RunnerError> {
-    let labels = expected_runs(dir)?;
+    let labels = report::run_dir::expected_runs(dir)?;
     let fail = |e: slurm_array::SlurmError| RunnerError::Slurm(e.to_string());
     let queue = Submissions::read(dir).and_then(|s| s.queued()).map_err(fail)?;
     let mut lines = Vec::new();
     for label in labels {
-        let state = state_of(&dir.join(&label))?;
+        let state = report::run_dir::run_state(&dir.join(&label), crate::checkpoint_step)?;
         let queued = queue.as_ref().and_then(|q| q.get(&label).cloned());
         lines.push(RunLine { label, state, queued });
     }

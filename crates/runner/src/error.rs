@@ -23,32 +23,16 @@ pub enum RunnerError {
         /// The I/O error.
         source: std::io::Error,
     },
-    /// The environment failed (where: run and phase; the error).
-    #[error("{0}: environment: {1}")]
-    Env(String, rl_core::EnvError),
-    /// The agent failed (where: run and phase; the error).
-    #[error("{0}: agent: {1}")]
-    Agent(String, rl_core::AgentError),
-    /// The clusterer failed (where: run and phase; the error).
-    #[error("{0}: clusterer: {1}")]
-    Cluster(String, rl_core::ClusterError),
+    /// A component failed: the environment, the agent, the clusterer or an observation (where: run
+    /// and phase; the error).
+    #[error(transparent)]
+    Component(#[from] rl_core::episode::ComponentError),
     /// The reward shaper failed (where: run and phase; the error).
     #[error("{0}: curiosity: {1}")]
     Shape(String, curiosity::CuriosityError),
-    /// An observation did not fit the environment's spec (where: run and phase; the error).
-    #[error("{0}: observation: {1}")]
-    Spec(String, rl_core::SpecError),
     /// A checkpoint or saved model could not be written or read (where; the error).
     #[error("{0}: {1}")]
     Persist(String, rl_core::PersistError),
-    /// A greedy episode that never ends (the environment never terminates nor truncates).
-    #[error("{context}: the episode did not end in {steps} steps")]
-    EndlessEpisode {
-        /// Where.
-        context: String,
-        /// Steps taken.
-        steps: u64,
-    },
     /// The environment failed, and so did the checkpoint written after it.
     #[error("{error}; and the checkpoint failed: {checkpoint}")]
     CheckpointAfter {

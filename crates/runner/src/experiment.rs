@@ -6,12 +6,12 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 use serde::{Deserialize, Serialize};
 
-use crate::checkpoint::CHECKPOINT;
 use crate::metrics;
 use crate::progress::Progress;
-use crate::record::Best;
 use crate::train::{Outcome, Run, RunPlan};
 use crate::{Experiment, RunnerError, ValidExperiment};
+use report::json::{read_json, write_json};
+pub use report::run_dir::{CHECKPOINT, ERROR_FILE, RESULT_FILE, RUN_INFO, RunResult};
 
 /// Options of [`run_experiment`].
 #[derive(Debug)]
@@ -40,19 +40,6 @@ pub enum RunStatus {
     Interrupted,
     /// Never started (a stop request came first).
     NotStarted,
-}
-
-/// The marker of a finished run (`result.json`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct RunResult {
-    /// The plan it ran.
-    pub plan: RunPlan,
-    /// The best record.
-    pub best: Option<Best>,
-    /// avg_episode_reward of the last record.
-    pub final_reward: f64,
-    /// Training wall seconds.
-    pub wall_seconds: f64,
 }
 
 /// The outcome of [`run_experiment`].
@@ -108,51 +95,14 @@ pub struct RunInfo {
     pub experiment: Experiment,
 }
 
-fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T, RunnerError> {
-    let text = std::fs::read_to_string(path).map_err(|e| RunnerError::io(path, e))?;
-    serde_json::from_str(&text)
-        .map_err(|e| RunnerError::Results { path: path.to_path_buf(), message: e.to_string() })
-}
-
-fn write_json<T: Serialize>(path: &Path, v: &T) -> Result<(), RunnerError> {
-    let mut s = serde_json::to_string_pretty(v)
-        .map_err(|e| RunnerError::Results { path: path.to_path_buf(), message: e.to_string() })?;
-    s.push('\n');
-    rl_core::io::write_atomic(path, s.as_bytes()).map_err(|e| RunnerError::io(path, e))
-}
-
 /// Reads a run's `run.json`.
 ///
 /// # Errors
 /// A missing or malformed file.
 pub fn read_run_info(dir: &Path) -> Result<RunInfo, RunnerError> {
-    let mut info: RunInfo = read_json(&dir.join("run.json"))?;
+    let mut info: RunInfo = read_json(&dir.join(RUN_INFO))?;
     info.plan.dir = dir.to_path_buf();
     Ok(info)
-}
-
-/// `plan` as written into a run's files: its `dir` relative to the experiment directory
-/// (`<arm>/seed-<k>`), so that results hold no machine path and can be moved; readers put the
-/// directory they read from back in.
-fn portable(plan: &RunPlan) -> RunPlan {
-    let mut p = plan.clone();
-    let rel: PathBuf = plan.dir.iter().rev().take(2).collect::<Vec<_>>().into_iter().rev().collect();
-    p.dir = rel;
-    p
-}
-
-/// Reads a finished run's `result.json` (`None` if the run is not finished).
-///
-/// # Errors
-/// A malformed file.
-pub fn read_result(dir: &Path) -> Result<Option<RunResult>, RunnerError> {
-    let p = dir.join("result.json");
-    if !p.exists() {
-        return Ok(None);
-    }
-    let mut r: RunResult = read_json(&p)?;
-    r.plan.dir = dir.to_path_buf();
-    Ok(Some(r))
 }
 
 /// Executes one run to its end (or to a stop): resume or skip as the directory says.
@@ -189,9 +139,6 @@ pub fn execute_run(
     r
 }
 
-/// The file in which a run that failed keeps its error (removed once it finishes).
-pub const ERROR_FILE: &str = "error.txt";
-
 fn execute(
     valid: &ValidExperiment,
     plan: RunPlan,
@@ -199,7 +146,7 @@ fn execute(
     progress: &dyn Fn(u64),
 ) -> Result<RunStatus, RunnerError> {
     let dir = plan.dir.clone();
-    if let Some(done) = read_result(&dir)? {
+    if let Some(done) = RunResult::read(&dir)? {
         if done.plan == plan {
             return Ok(RunStatus::Skipped);
         }
@@ -225,8 +172,8 @@ fn execute(
         Run::new(plan.clone(), valid)?
     };
     write_json(
-        &dir.join("run.json"),
-        &RunInfo { plan: portable(&plan), experiment: valid.resolved().clone() },
+        &dir.join(RUN_INFO),
+        &RunInfo { plan: plan.portable(), experiment: valid.resolved().clone() },
     )?;
     if run.train(opts.stop, opts.stop_at, progress)? == Outcome::Interrupted {
         return Ok(RunStatus::Interrupted);
@@ -235,15 +182,13 @@ fn execute(
     let rows = run.generalize(valid)?;
     metrics::write_generalization(&dir.join("generalization.csv"), &rows)?;
     let last = run.rows().last().cloned();
-    write_json(
-        &dir.join("result.json"),
-        &RunResult {
-            plan: portable(&plan),
-            best: run.best(),
-            final_reward: last.as_ref().map_or(f64::NAN, |r| r.avg_episode_reward),
-            wall_seconds: last.map_or(0.0, |r| r.wall_seconds),
-        },
-    )?;
+    RunResult {
+        plan,
+        best: run.best(),
+        final_reward: last.as_ref().map_or(f64::NAN, |r| r.avg_episode_reward),
+        wall_seconds: last.map_or(0.0, |r| r.wall_seconds),
+    }
+    .write()?;
     let ck = dir.join(CHECKPOINT);
     std::fs::remove_file(&ck).map_err(|e| RunnerError::io(&ck, e))?;
     Ok(RunStatus::Finished)
@@ -338,7 +283,7 @@ pub fn run_experiments(
                     let (run_dir, steps) = (plan.dir.clone(), plan.steps);
                     let r = execute_run(exps[e], plan, opts, &|step| bar.set(step));
                     if let Ok(RunStatus::Finished) = &r
-                        && let Ok(Some(res)) = read_result(&run_dir)
+                        && let Ok(Some(res)) = RunResult::read(&run_dir)
                     {
                         bar.line(&format!(
                             "finished {label}: {steps} steps in {:.1} s, final avg_episode_reward {:.2}",

@@ -343,17 +343,17 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             let mut queued = 0;
             for l in &lines {
                 use runner::cluster::RunState as S;
-                let (i, what) = match &l.state {
-                    S::Finished => (0, "finished".to_string()),
-                    S::Checkpoint(k) => (1, format!("checkpoint at step {k}")),
-                    S::Failed(e) => (2, format!("failed: {e}")),
-                    S::Started => (3, "started, no checkpoint yet".to_string()),
-                    S::NotStarted => (4, "not started".to_string()),
+                let i = match &l.state {
+                    S::Finished => 0,
+                    S::Checkpoint(_) => 1,
+                    S::Failed(_) => 2,
+                    S::Started => 3,
+                    S::NotStarted => 4,
                 };
                 counts[i] += 1;
                 queued += usize::from(l.queued.is_some());
                 let q = l.queued.as_ref().map(|q| format!("; slurm: {q}")).unwrap_or_default();
-                outln!("{:<48} {what}{q}", l.label);
+                outln!("{:<48} {}{q}", l.label, l.state);
             }
             let slurm =
                 if read_queue { format!("; {queued} queued or running in Slurm") } else { String::new() };

@@ -3,23 +3,14 @@
 
 use std::path::Path;
 
+use rl_core::episode::ComponentError;
 use rl_core::rng::stream;
 use rl_core::{Agent, Clusterer, EnvSpec};
-use serde::{Deserialize, Serialize};
 
 pub use crate::metrics::LossRow;
 use crate::metrics::{self, MetricsRow};
-use crate::train::Run;
+use crate::train::{Best, Run};
 use crate::{Factory, RunnerError};
-
-/// The best record so far.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Best {
-    /// Step of the record.
-    pub step: u64,
-    /// Its avg_episode_reward.
-    pub reward: f64,
-}
 
 impl Run {
     /// A record: evaluation, the means of the losses since the previous record, the files, and the
@@ -72,7 +63,7 @@ impl Run {
         std::fs::create_dir_all(tmp.join("agent")).map_err(|e| RunnerError::io(&tmp, e))?;
         self.agent
             .save(&tmp.join("agent"))
-            .map_err(|source| RunnerError::Agent(format!("saving {}", dir.display()), source))?;
+            .map_err(|source| ComponentError::Agent(format!("saving {}", dir.display()), source))?;
         if let Some(c) = &self.clusterer {
             let path = tmp.join("clusterer.bin");
             rl_core::io::write_atomic_with(&path, |w| c.save_state(w))
@@ -104,7 +95,7 @@ pub fn load_model(
     let mut agent = factory.agent(arm, state_dim, spec.act_dim, &mut stream(seed, "ddpg.init"))?;
     agent
         .load(&dir.join("agent"))
-        .map_err(|source| RunnerError::Agent(format!("loading {}", dir.display()), source))?;
+        .map_err(|source| ComponentError::Agent(format!("loading {}", dir.display()), source))?;
     if let Some(c) = clusterer.as_mut() {
         let path = dir.join("clusterer.bin");
         let f = std::fs::File::open(&path).map_err(|e| RunnerError::io(&path, e))?;

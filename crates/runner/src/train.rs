@@ -1,49 +1,20 @@
 //! One run (arm × seed) and its training loop, Algorithm 1; records, models and checkpoints are in
 //! [`crate::record`], the greedy episodes in [`crate::evaluate`].
 
-use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use curiosity::{RewardShaper, ShapeInput};
 use rand::RngExt;
+use rl_core::episode::{ComponentError, observe_state};
 use rl_core::rng::{RlRng, stream};
 use rl_core::{Agent, Clusterer, Env, EnvSpec, Mode, PersistError, Real, Resonance, Transition, UpdateStats};
 use serde::{Deserialize, Serialize};
 
 use crate::metrics::MetricsRow;
-use crate::record::{Best, LossRow};
+use crate::record::LossRow;
 use crate::{BuildError, Factory, RunnerError};
-
-/// What one run does (all numbers already resolved from the experiment).
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct RunPlan {
-    /// Index of the arm in the experiment.
-    pub arm: usize,
-    /// Name of the arm.
-    pub arm_name: String,
-    /// The run's seed (every random stream derives from it).
-    pub seed: u64,
-    /// Training steps.
-    pub steps: u64,
-    /// Steps between records.
-    pub every: u64,
-    /// Greedy evaluation episodes per record.
-    pub eval_episodes: u32,
-    /// Evaluation episode k uses seed `eval_seed + k`.
-    pub eval_seed: u64,
-    /// Episodes per generalization layout and model.
-    pub generalization_episodes: u32,
-    /// The run directory (`<experiment>/<arm>/seed-<k>`).
-    pub dir: PathBuf,
-}
-
-impl RunPlan {
-    /// `arm/seed-k`, for messages.
-    pub fn label(&self) -> String {
-        format!("{}/seed-{}", self.arm_name, self.seed)
-    }
-}
+pub use report::run_dir::{Best, RunPlan};
 
 /// How a call to [`Run::train`] ended.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -122,36 +93,6 @@ pub struct Run {
     encoded: Vec<Real>,
     pub(crate) state: Vec<Real>,
     next_state: Vec<Real>,
-}
-
-/// Maps a raw observation to the agent's state: [0, 1] by the spec (clipped features counted), then
-/// the winning prototype if there is a clusterer (learning or classifying). Writes `out` (and
-/// `encoded` = the clusterer's encoding of the observation when learning) and returns
-/// (clipped, resonance).
-#[allow(clippy::too_many_arguments)] // the buffers are the caller's, to avoid allocating per step
-pub(crate) fn to_state(
-    spec: &EnvSpec,
-    clusterer: Option<&mut (dyn Clusterer + '_)>,
-    learn: bool,
-    obs: &[Real],
-    unit: &mut [Real],
-    encoded: &mut [Real],
-    out: &mut [Real],
-    context: &str,
-) -> Result<(usize, Option<Resonance>), RunnerError> {
-    let clipped =
-        spec.normalise_into(obs, unit).map_err(|source| RunnerError::Spec(context.to_string(), source))?;
-    let cl = |source| RunnerError::Cluster(context.to_string(), source);
-    let Some(c) = clusterer else {
-        out.copy_from_slice(unit);
-        return Ok((clipped, None));
-    };
-    let r = if learn { c.learn(unit) } else { c.classify(unit) }.map_err(cl)?;
-    c.write_prototype(r.category, out).map_err(cl)?;
-    if learn {
-        c.encode(unit, encoded).map_err(cl)?;
-    }
-    Ok((clipped, Some(r)))
 }
 
 impl Run {
@@ -248,7 +189,7 @@ impl Run {
                 return Ok(Outcome::Interrupted);
             }
             if let Err(e) = self.one_step() {
-                if matches!(e, RunnerError::Env(..)) && self.c.step > 0 {
+                if matches!(e, RunnerError::Component(ComponentError::Env(..))) && self.c.step > 0 {
                     // The environment gave up (e.g. a server that cannot be relaunched): the episode
                     // is lost, the run so far is not. Resuming starts a new episode at this step.
                     self.c.need_reset = true;
@@ -286,38 +227,37 @@ impl Run {
     }
 
     /// Observation → state with the clusterer learning; counts clipped features.
-    fn observe_state(
-        &mut self,
-        obs: &[Real],
-        next: bool,
-        phase: &str,
-    ) -> Result<Option<Resonance>, RunnerError> {
+    fn set_state(&mut self, obs: &[Real], next: bool, phase: &str) -> Result<Option<Resonance>, RunnerError> {
         let ctx = self.ctx(phase);
         let out = if next { &mut self.next_state } else { &mut self.state };
         let cl = self.clusterer.as_deref_mut();
-        let (clipped, r) = to_state(&self.spec, cl, true, obs, &mut self.unit, &mut self.encoded, out, &ctx)?;
+        let (clipped, r) =
+            observe_state(&self.spec, cl, true, obs, &mut self.unit, &mut self.encoded, out, &ctx)?;
         self.c.obs_clipped += clipped as u64;
         Ok(r)
     }
 
     fn agent_err(&self, phase: &'static str) -> impl FnOnce(rl_core::AgentError) -> RunnerError + '_ {
-        move |source| RunnerError::Agent(self.ctx(phase), source)
+        move |source| ComponentError::Agent(self.ctx(phase), source).into()
+    }
+
+    fn env_err(&self, phase: &'static str) -> impl FnOnce(rl_core::EnvError) -> RunnerError + '_ {
+        move |source| ComponentError::Env(self.ctx(phase), source).into()
     }
 
     /// One step of Algorithm 1.
     fn one_step(&mut self) -> Result<(), RunnerError> {
         if self.c.need_reset {
             let seed = self.rng.env.random::<u64>();
-            let obs =
-                self.env.reset(Some(seed)).map_err(|source| RunnerError::Env(self.ctx("reset"), source))?;
+            let obs = self.env.reset(Some(seed)).map_err(self.env_err("reset"))?;
             self.agent.begin_episode();
-            self.observe_state(&obs, false, "state")?;
+            self.set_state(&obs, false, "state")?;
             self.c.need_reset = false;
         }
         let action =
             self.agent.act(&self.state, Mode::Explore, &mut self.rng.noise).map_err(self.agent_err("act"))?;
-        let st = self.env.step(&action).map_err(|source| RunnerError::Env(self.ctx("step"), source))?;
-        let resonance = self.observe_state(&st.obs, true, "next state")?;
+        let st = self.env.step(&action).map_err(self.env_err("step"))?;
+        let resonance = self.set_state(&st.obs, true, "next state")?;
         self.c.server_restarts += u64::from(st.info.backend_restart);
         let reward = match (&mut self.shaper, resonance) {
             (Some(sh), Some(resonance)) => {

@@ -1,0 +1,242 @@
+//! A run directory, `<experiment>/<arm>/seed-<k>`: the plan it runs, the marker of a finished run
+//! (`result.json`), the error of a failed one (`error.txt`), and where each run of an experiment or
+//! sweep directory stands.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::json::{read_json, write_json};
+use crate::{Model, ReportError, ReportSpec};
+
+/// The description of a run (its plan and experiment), written when it starts.
+pub const RUN_INFO: &str = "run.json";
+/// The marker of a finished run ([`RunResult`]).
+pub const RESULT_FILE: &str = "result.json";
+/// The file in which a run that failed keeps its error (removed once it finishes).
+pub const ERROR_FILE: &str = "error.txt";
+/// The checkpoint of an unfinished run (removed once it finishes).
+pub const CHECKPOINT: &str = "checkpoint.bin";
+
+/// What one run does (all numbers already resolved from the experiment).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RunPlan {
+    /// Index of the arm in the experiment.
+    pub arm: usize,
+    /// Name of the arm.
+    pub arm_name: String,
+    /// The run's seed (every random stream derives from it).
+    pub seed: u64,
+    /// Training steps.
+    pub steps: u64,
+    /// Steps between records.
+    pub every: u64,
+    /// Greedy evaluation episodes per record.
+    pub eval_episodes: u32,
+    /// Evaluation episode k uses seed `eval_seed + k`.
+    pub eval_seed: u64,
+    /// Episodes per generalization layout and model.
+    pub generalization_episodes: u32,
+    /// The run directory (`<experiment>/<arm>/seed-<k>`).
+    pub dir: PathBuf,
+}
+
+impl RunPlan {
+    /// `arm/seed-k`, for messages.
+    pub fn label(&self) -> String {
+        format!("{}/seed-{}", self.arm_name, self.seed)
+    }
+
+    /// The plan as written into a run's files: its `dir` relative to the experiment directory
+    /// (`<arm>/seed-<k>`), so that results hold no machine path and can be moved; readers put the
+    /// directory they read from back in.
+    pub fn portable(&self) -> RunPlan {
+        let rel: PathBuf = self.dir.iter().rev().take(2).collect::<Vec<_>>().into_iter().rev().collect();
+        RunPlan { dir: rel, ..self.clone() }
+    }
+}
+
+/// The best record of a run.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Best {
+    /// Step of the record.
+    pub step: u64,
+    /// Its avg_episode_reward.
+    pub reward: f64,
+}
+
+/// The marker of a finished run (`result.json`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RunResult {
+    /// The plan it ran.
+    pub plan: RunPlan,
+    /// The best record.
+    pub best: Option<Best>,
+    /// avg_episode_reward of the last record.
+    pub final_reward: f64,
+    /// Training wall seconds.
+    pub wall_seconds: f64,
+}
+
+impl RunResult {
+    /// Writes `<plan.dir>/result.json` with the portable plan, atomically.
+    ///
+    /// # Errors
+    /// I/O.
+    pub fn write(&self) -> Result<(), ReportError> {
+        let r = RunResult { plan: self.plan.portable(), ..self.clone() };
+        write_json(&self.plan.dir.join(RESULT_FILE), &r)
+    }
+
+    /// Reads a finished run's `result.json` (`None` if the run is not finished).
+    ///
+    /// # Errors
+    /// A malformed file.
+    pub fn read(dir: &Path) -> Result<Option<RunResult>, ReportError> {
+        let p = dir.join(RESULT_FILE);
+        if !p.exists() {
+            return Ok(None);
+        }
+        let mut r: RunResult = read_json(&p)?;
+        r.plan.dir = dir.to_path_buf();
+        Ok(Some(r))
+    }
+}
+
+/// The runs (directories with a `run.json`) up to three levels below `dir`, relative to it, sorted.
+fn runs_below(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut level = vec![dir.to_path_buf()];
+    for _ in 0..3 {
+        let mut next = Vec::new();
+        for d in level {
+            let Ok(entries) = std::fs::read_dir(&d) else { continue };
+            for e in entries.flatten() {
+                let p = e.path();
+                if p.join(RUN_INFO).is_file() {
+                    out.push(p.strip_prefix(dir).unwrap_or(&p).to_path_buf());
+                } else if p.is_dir() {
+                    next.push(p);
+                }
+            }
+        }
+        level = next;
+    }
+    out.sort();
+    out
+}
+
+/// Checks that `dir` is a run directory (it has a `run.json`).
+///
+/// # Errors
+/// [`ReportError::RunDir`] saying what a run directory is, and listing the runs below `dir`.
+pub fn check_run_dir(dir: &Path) -> Result<(), ReportError> {
+    if dir.join(RUN_INFO).is_file() {
+        return Ok(());
+    }
+    let runs = runs_below(dir);
+    let message = if runs.is_empty() {
+        "is not a run directory (it has no run.json): give OUT/NAME/ARM/seed-K of an `artpilot run`"
+            .to_string()
+    } else {
+        let shown: Vec<String> =
+            runs.iter().take(12).map(|r| format!("  {}", dir.join(r).display())).collect();
+        let more =
+            if runs.len() > 12 { format!("\n  … and {} more", runs.len() - 12) } else { String::new() };
+        format!(
+            "is an experiment directory, not a run directory: give one of its {} run(s):\n{}{more}",
+            runs.len(),
+            shown.join("\n")
+        )
+    };
+    Err(ReportError::RunDir { path: dir.to_path_buf(), message })
+}
+
+/// Checks that a run directory has the saved model `model`; for a missing final model of an
+/// unfinished run, points at `--model best` when that exists.
+///
+/// # Errors
+/// [`ReportError::RunDir`] saying what is missing and what to use instead.
+pub fn check_model(run_dir: &Path, model: Model) -> Result<(), ReportError> {
+    if run_dir.join(model.as_str()).is_dir() {
+        return Ok(());
+    }
+    let unfinished = !run_dir.join(RESULT_FILE).is_file();
+    let message = match (model, unfinished, run_dir.join("best").is_dir()) {
+        (Model::Final, true, true) => "has no final model: the run is unfinished (no result.json); the best \
+             model of its records so far is saved: use --model best"
+            .to_string(),
+        (_, true, _) => format!(
+            "has no {} model: the run is unfinished (no result.json) and has saved no model yet",
+            model.as_str()
+        ),
+        (_, false, _) => format!("has no {} model (no {}/ directory)", model.as_str(), model.as_str()),
+    };
+    Err(ReportError::RunDir { path: run_dir.to_path_buf(), message })
+}
+
+/// Where one run stands.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum RunState {
+    /// `result.json` is there.
+    Finished,
+    /// Failed; the last line of its error (the innermost cause).
+    Failed(String),
+    /// Has a checkpoint at this step.
+    Checkpoint(u64),
+    /// Started (its `run.json` is there) but has no checkpoint yet.
+    Started,
+    /// Nothing of it is there.
+    NotStarted,
+}
+
+impl std::fmt::Display for RunState {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Finished => write!(f, "finished"),
+            Self::Checkpoint(k) => write!(f, "checkpoint at step {k}"),
+            Self::Failed(e) => write!(f, "failed: {e}"),
+            Self::Started => write!(f, "started, no checkpoint yet"),
+            Self::NotStarted => write!(f, "not started"),
+        }
+    }
+}
+
+/// The state of the run in `run`; `checkpoint_step` reads the step of its checkpoint.
+///
+/// # Errors
+/// `checkpoint_step`'s.
+pub fn run_state<E>(run: &Path, checkpoint_step: impl Fn(&Path) -> Result<u64, E>) -> Result<RunState, E> {
+    if run.join(RESULT_FILE).is_file() {
+        return Ok(RunState::Finished);
+    }
+    if let Ok(text) = std::fs::read_to_string(run.join(ERROR_FILE)) {
+        // The last line is the innermost cause.
+        let last = text.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("").to_string();
+        return Ok(RunState::Failed(last));
+    }
+    if run.join(CHECKPOINT).is_file() {
+        return Ok(RunState::Checkpoint(checkpoint_step(&run.join(CHECKPOINT))?));
+    }
+    Ok(if run.join(RUN_INFO).is_file() { RunState::Started } else { RunState::NotStarted })
+}
+
+/// The labels of every run an experiment or sweep directory should hold, from its specs:
+/// `ARM/seed-K`, or `POINT/ARM/seed-K` in a sweep.
+///
+/// # Errors
+/// A directory without a spec, or a malformed one.
+pub fn expected_runs(dir: &Path) -> Result<Vec<String>, ReportError> {
+    let Some(s) = crate::sweep::SweepSpec::read(dir)? else {
+        let spec = ReportSpec::read(dir)?;
+        let arms = spec.arms.iter().map(|a| a.name.as_str());
+        return Ok(arms.flat_map(|a| spec.seeds.iter().map(move |k| format!("{a}/seed-{k}"))).collect());
+    };
+    let mut v = Vec::new();
+    for p in &s.points {
+        for a in &s.arms {
+            v.extend(s.seeds.iter().map(|k| format!("{}/{a}/seed-{k}", p.name)));
+        }
+    }
+    Ok(v)
+}
