@@ -20,6 +20,16 @@ pub enum ParamsError {
     },
 }
 
+impl ParamsError {
+    /// The field at fault, relative to the `curiosity` table (`weights.fixed.eta`, `epsilon`).
+    pub fn field(&self) -> String {
+        match self {
+            Self::NonFiniteWeight { field, .. } => format!("weights.fixed.{field}"),
+            Self::Epsilon { .. } => "epsilon".into(),
+        }
+    }
+}
+
 /// Failure to shape a reward.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]

@@ -6,6 +6,7 @@ mod adam;
 mod agent;
 mod checkpoint;
 mod error;
+pub mod experiment;
 mod explore;
 mod mlp;
 mod noise;

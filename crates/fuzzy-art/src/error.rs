@@ -30,6 +30,18 @@ pub enum ParamsError {
     },
 }
 
+impl ParamsError {
+    /// The parameter at fault, as its field is named (`vigilance`, `choice`, `learning_rate`).
+    pub fn field(&self) -> &'static str {
+        match self {
+            Self::Vigilance { .. } => "vigilance",
+            Self::Choice { .. } => "choice",
+            Self::LearningRate { .. } => "learning_rate",
+            Self::NotANumber { field } => field,
+        }
+    }
+}
+
 /// Failure of a Fuzzy ART operation.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[non_exhaustive]

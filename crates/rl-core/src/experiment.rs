@@ -10,7 +10,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::{BoxError, Env};
+use crate::rng::RlRng;
+use crate::{Agent, BoxError, Env};
 
 /// Environments by layout name.
 pub type NamedEnvs = Vec<(String, Box<dyn Env>)>;
@@ -170,6 +171,11 @@ impl FieldError {
         Self { key, ..self }
     }
 }
+
+/// A checked agent section: builds fresh agents of given state and action lengths from an init
+/// stream (what a runner's `[agent.<tag>]` entry returns).
+pub type AgentBuilder =
+    std::sync::Arc<dyn Fn(usize, usize, &mut RlRng) -> Result<Box<dyn Agent>, BuildError> + Send + Sync>;
 
 /// A component of a run could not be built.
 #[derive(Debug, thiserror::Error)]

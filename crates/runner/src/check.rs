@@ -69,24 +69,6 @@ fn name_problem(s: &str) -> String {
     format!("{s:?} is not allowed: use 1–64 letters, digits, '-', '_' or '.'")
 }
 
-fn art_field(e: &fuzzy_art::ParamsError) -> &'static str {
-    match e {
-        fuzzy_art::ParamsError::Vigilance { .. } => "vigilance",
-        fuzzy_art::ParamsError::Choice { .. } => "choice",
-        fuzzy_art::ParamsError::LearningRate { .. } => "learning_rate",
-        fuzzy_art::ParamsError::NotANumber { field } => field,
-        _ => "",
-    }
-}
-
-fn curiosity_field(e: &curiosity::ParamsError) -> String {
-    match e {
-        curiosity::ParamsError::NonFiniteWeight { field, .. } => format!("weights.fixed.{field}"),
-        curiosity::ParamsError::Epsilon { .. } => "epsilon".into(),
-        _ => String::new(),
-    }
-}
-
 impl Experiment {
     /// Checks every section and builds the checked experiment; the first problem as the dotted key
     /// at fault (see [`crate::config::load`] for its line and column) and what is allowed.
@@ -163,7 +145,7 @@ impl Experiment {
             let art = match &arm.clusterer {
                 Some(ClustererConfig::FuzzyArt(p)) => Some(
                     p.check()
-                        .map_err(|e| FieldError::new(art_field(&e), e).within(&key("clusterer.fuzzy_art")))?,
+                        .map_err(|e| FieldError::new(e.field(), e).within(&key("clusterer.fuzzy_art")))?,
                 ),
                 None => None,
             };
@@ -174,9 +156,7 @@ impl Experiment {
                     return bad(key("curiosity"), msg);
                 }
                 Some(c) => Some(
-                    c.clone()
-                        .check()
-                        .map_err(|e| FieldError::new(curiosity_field(&e), e).within(&key("curiosity")))?,
+                    c.clone().check().map_err(|e| FieldError::new(e.field(), e).within(&key("curiosity")))?,
                 ),
                 None => None,
             };
@@ -198,7 +178,7 @@ impl Factory for ValidExperiment {
         action_dim: usize,
         init: &mut RlRng,
     ) -> Result<Box<dyn Agent>, RunnerError> {
-        (self.arms[arm].agent)(state_dim, action_dim, init)
+        Ok((self.arms[arm].agent)(state_dim, action_dim, init)?)
     }
 
     fn clusterer(&self, arm: usize, input_dim: usize) -> Result<Option<Box<dyn Clusterer>>, RunnerError> {

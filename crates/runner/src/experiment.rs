@@ -1,13 +1,11 @@
 //! An experiment: every (arm × seed) run on a pool of threads, skipping finished runs, then the report.
 
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::AtomicBool;
 
 use serde::{Deserialize, Serialize};
 
 use crate::metrics;
-use crate::progress::Progress;
 use crate::train::{Outcome, Run, RunPlan};
 use crate::{Experiment, RunnerError, ValidExperiment};
 use report::json::{read_json, write_json};
@@ -221,6 +219,21 @@ pub fn run_experiment(
     run_experiments(&[valid], &valid.experiment().dir(), opts)
 }
 
+/// Every run of `exps` as (label, experiment index, plan), seed-major: every point and arm of a seed
+/// before the next seed, so that a study stopped part-way holds the same seeds for every arm.
+/// Labels are `ARM/seed-K`, or `POINT/ARM/seed-K` when `points` (a sweep).
+pub fn schedule(exps: &[&ValidExperiment], points: bool) -> Vec<(String, usize, RunPlan)> {
+    let mut out = Vec::new();
+    for (i, v) in exps.iter().enumerate() {
+        for p in plans(v.experiment()) {
+            let label = if points { format!("{}/{}", v.experiment().name, p.label()) } else { p.label() };
+            out.push((label, i, p));
+        }
+    }
+    out.sort_by_key(|(_, i, p)| exps[*i].experiment().seeds.iter().position(|s| *s == p.seed));
+    out
+}
+
 /// Runs every (point × arm × seed) of a study (one experiment, or a sweep's points) on one pool of
 /// `opts.jobs` threads; `dir` is the study's directory (for messages and the outcome).
 ///
@@ -233,19 +246,13 @@ pub fn run_experiments(
     opts: &RunOptions<'_>,
 ) -> Result<ExperimentOutcome, RunnerError> {
     let dir = dir.to_path_buf();
-    let mut all = Vec::new();
-    for (i, valid) in exps.iter().enumerate() {
-        prepare(valid)?;
-        all.extend(plans(valid.experiment()).into_iter().map(|p| (i, p)));
-    }
-    // Seed-major (every point and arm of a seed before the next seed), so that a study stopped
-    // part-way holds the same seeds for every arm.
-    all.sort_by_key(|(i, p)| exps[*i].experiment().seeds.iter().position(|s| *s == p.seed));
+    exps.iter().try_for_each(|v| prepare(v))?;
+    let all = schedule(exps, exps.len() > 1);
     if !opts.resume {
         let unfinished: Vec<String> = all
             .iter()
-            .filter(|(_, p)| p.dir.join(CHECKPOINT).exists() && !p.dir.join("result.json").exists())
-            .map(|(_, p)| p.dir.display().to_string())
+            .filter(|(_, _, p)| p.dir.join(CHECKPOINT).exists() && !p.dir.join(RESULT_FILE).exists())
+            .map(|(_, _, p)| p.dir.display().to_string())
             .collect();
         if !unfinished.is_empty() {
             return Err(RunnerError::RunDir {
@@ -258,59 +265,34 @@ pub fn run_experiments(
             });
         }
     }
-    // Runs of a sweep are labelled POINT/ARM/seed-K.
-    let label = |i: usize, p: &RunPlan| {
-        if exps.len() > 1 { format!("{}/{}", exps[i].experiment().name, p.label()) } else { p.label() }
-    };
-    let next = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<Result<RunStatus, RunnerError>>>> =
-        Mutex::new((0..all.len()).map(|_| None).collect());
-    let bars = Progress::new(opts.progress, all.len());
-    let failed = AtomicBool::new(false);
-    std::thread::scope(|s| {
-        for job in 0..opts.jobs.max(1).min(all.len()) {
-            let (next, all, results, bars, failed, label) = (&next, &all, &results, &bars, &failed, &label);
-            s.spawn(move || {
-                rl_core::experiment::set_job(job);
-                loop {
-                    let i = next.fetch_add(1, Ordering::SeqCst);
-                    if i >= all.len() || opts.stop.load(Ordering::Relaxed) {
-                        break;
-                    }
-                    let (e, plan) = all[i].clone();
-                    let label = label(e, &plan);
-                    let bar = bars.start(&label, plan.steps);
-                    let (run_dir, steps) = (plan.dir.clone(), plan.steps);
-                    let r = execute_run(exps[e], plan, opts, &|step| bar.set(step));
-                    if let Ok(RunStatus::Finished) = &r
-                        && let Ok(Some(res)) = RunResult::read(&run_dir)
-                    {
-                        bar.line(&format!(
-                            "finished {label}: {steps} steps in {:.1} s, final avg_episode_reward {:.2}",
-                            res.wall_seconds, res.final_reward
-                        ));
-                    }
-                    bar.finish(match &r {
-                        Ok(RunStatus::Finished) => "done",
-                        Ok(RunStatus::Skipped) => "skipped (finished before)",
-                        Ok(RunStatus::Interrupted) => "interrupted (checkpoint written)",
-                        Ok(RunStatus::NotStarted) => "not started",
-                        Err(_) => "failed",
-                    });
-                    if r.is_err() {
-                        failed.store(true, Ordering::Relaxed);
-                    }
-                    if let Ok(mut g) = results.lock() {
-                        g[i] = Some(r);
-                    }
-                }
-            });
+    let jobs: Vec<job_pool::Job> =
+        all.iter().map(|(label, _, p)| job_pool::Job { label: label.clone(), steps: p.steps }).collect();
+    let results = job_pool::run(&jobs, opts.jobs, opts.stop, opts.progress, |i, worker, bar| {
+        rl_core::experiment::set_job(worker);
+        let (_, e, plan) = all[i].clone();
+        let run_dir = plan.dir.clone();
+        let r = execute_run(exps[e], plan, opts, &|step| bar.set(step));
+        if let Ok(RunStatus::Finished) = &r
+            && let Ok(Some(res)) = RunResult::read(&run_dir)
+        {
+            let (label, steps) = (&jobs[i].label, jobs[i].steps);
+            let (wall, reward) = (res.wall_seconds, res.final_reward);
+            bar.line(&format!(
+                "finished {label}: {steps} steps in {wall:.1} s, final avg_episode_reward {reward:.2}"
+            ));
         }
+        bar.finish(match &r {
+            Ok(RunStatus::Finished) => "done",
+            Ok(RunStatus::Skipped) => "skipped (finished before)",
+            Ok(RunStatus::Interrupted) => "interrupted (checkpoint written)",
+            Ok(RunStatus::NotStarted) => "not started",
+            Err(_) => "failed",
+        });
+        r
     });
-    let results = results.into_inner().unwrap_or_default();
     let mut runs = Vec::new();
     let mut first_err = None;
-    for ((_, plan), r) in all.into_iter().zip(results) {
+    for ((_, _, plan), r) in all.into_iter().zip(results) {
         match r {
             Some(Ok(st)) => runs.push((plan, st)),
             Some(Err(e)) => {

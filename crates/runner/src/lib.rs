@@ -9,7 +9,6 @@ mod error;
 pub mod evaluate;
 pub mod experiment;
 mod factory;
-mod progress;
 pub mod record;
 mod registry;
 pub mod render;

@@ -3,22 +3,15 @@
 //! code, not an edit of the runner.
 
 use std::collections::BTreeMap;
-use std::sync::Arc;
 
-use ddpg::{Ddpg, NoiseParams, ParamsError, Td3};
-use rl_core::Agent;
-use rl_core::rng::RlRng;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
+pub use rl_core::experiment::AgentBuilder;
 use rl_core::experiment::{EnvContext, EnvFactory};
 use toml_keys::locate;
 
-use crate::{BuildError, FieldError, RunnerError};
-
-/// A checked agent section: builds fresh agents of given state and action lengths from an init stream.
-pub type AgentBuilder =
-    Arc<dyn Fn(usize, usize, &mut RlRng) -> Result<Box<dyn Agent>, RunnerError> + Send + Sync>;
+use crate::FieldError;
 
 type EnvEntry = Box<
     dyn Fn(&toml::Value, &EnvContext<'_>) -> Result<(Box<dyn EnvFactory>, toml::Value), FieldError>
@@ -47,8 +40,8 @@ impl Default for Registry {
         Self::empty()
             .env("sim2d", sim2d::experiment::build)
             .env("torcs", torcs_link::experiment::build)
-            .agent("ddpg", ddpg_entry)
-            .agent("td3", td3_entry)
+            .agent("ddpg", ddpg::experiment::build_ddpg)
+            .agent("td3", ddpg::experiment::build_td3)
     }
 }
 
@@ -152,40 +145,4 @@ fn parse_section<C: DeserializeOwned + Serialize>(v: &toml::Value) -> Result<(C,
     })?;
     let resolved = toml::Value::try_from(&c).map_err(|e| FieldError::new("", e))?;
     Ok((c, resolved))
-}
-
-/// The field of a DDPG / TD3 [`ParamsError`] (`noise` is the chosen noise's table).
-fn agent_field(e: &ParamsError, noise: &NoiseParams) -> String {
-    match e {
-        ParamsError::NoHiddenLayers => "hidden".into(),
-        ParamsError::ZeroUnits { layer } => format!("hidden[{layer}]"),
-        ParamsError::LearningRate { field, .. }
-        | ParamsError::AdamBeta { field, .. }
-        | ParamsError::TargetNoise { field, .. } => (*field).into(),
-        ParamsError::AdamEps { .. } => "adam_eps".into(),
-        ParamsError::Gamma { .. } => "gamma".into(),
-        ParamsError::Tau { .. } => "tau".into(),
-        ParamsError::ZeroBatch | ParamsError::BatchExceedsCapacity { .. } => "batch_size".into(),
-        ParamsError::ZeroCapacity => "replay_capacity".into(),
-        ParamsError::ZeroPolicyDelay => "policy_delay".into(),
-        ParamsError::Noise { field, .. } => match noise {
-            NoiseParams::Gaussian { .. } => format!("noise.gaussian.{field}"),
-            NoiseParams::OrnsteinUhlenbeck { .. } => format!("noise.ornstein_uhlenbeck.{field}"),
-        },
-        _ => String::new(),
-    }
-}
-
-fn agent_error(what: &str) -> impl Fn(ddpg::DdpgError) -> RunnerError + '_ {
-    move |e| BuildError::component(what, e).into()
-}
-
-fn ddpg_entry(p: ddpg::DdpgParams) -> Result<AgentBuilder, FieldError> {
-    let v = p.clone().check().map_err(|e| FieldError::new(agent_field(&e, &p.noise), &e))?;
-    Ok(Arc::new(move |s, a, rng| Ok(Box::new(Ddpg::new(v.clone(), s, a, rng).map_err(agent_error("ddpg"))?))))
-}
-
-fn td3_entry(p: ddpg::Td3Params) -> Result<AgentBuilder, FieldError> {
-    let v = p.clone().check().map_err(|e| FieldError::new(agent_field(&e, &p.noise), &e))?;
-    Ok(Arc::new(move |s, a, rng| Ok(Box::new(Td3::new(v.clone(), s, a, rng).map_err(agent_error("td3"))?))))
 }

@@ -24,21 +24,17 @@ impl Study {
     /// Every run as (label, experiment index, plan): labels are `ARM/seed-K`, or `POINT/ARM/seed-K`
     /// in a sweep, seed-major (the order `artpilot run` schedules them in).
     pub fn runs(&self) -> Vec<(String, usize, crate::RunPlan)> {
-        let mut out = Vec::new();
-        for (i, v) in self.experiments.iter().enumerate() {
-            for p in crate::experiment::plans(v.experiment()) {
-                let label = match &self.sweep {
-                    Some(_) => format!("{}/{}", v.experiment().name, p.label()),
-                    None => p.label(),
-                };
-                out.push((label, i, p));
-            }
+        let refs: Vec<&ValidExperiment> = self.experiments.iter().collect();
+        crate::experiment::schedule(&refs, self.sweep.is_some())
+    }
+
+    /// Writes the sweep's `sweep-spec.json` (first, so that `artpilot report` works on a partial run).
+    fn write_sweep_spec(&self) -> Result<(), crate::RunnerError> {
+        if let Some(s) = &self.sweep {
+            std::fs::create_dir_all(&self.dir).map_err(|e| crate::RunnerError::io(&self.dir, e))?;
+            s.write(&self.dir)?;
         }
-        // Seed-major, as `run` schedules them.
-        out.sort_by_key(|(_, i, p)| {
-            self.experiments[*i].experiment().seeds.iter().position(|s| *s == p.seed)
-        });
-        out
+        Ok(())
     }
 
     /// Runs exactly the run `label` (`[POINT/]ARM/seed-K`): resumed from its checkpoint if it has
@@ -62,10 +58,7 @@ impl Study {
                 ),
             });
         };
-        if let Some(s) = &self.sweep {
-            std::fs::create_dir_all(&self.dir).map_err(|e| crate::RunnerError::io(&self.dir, e))?;
-            s.write(&self.dir)?;
-        }
+        self.write_sweep_spec()?;
         let valid = &self.experiments[*i];
         crate::experiment::prepare(valid)?;
         let opts = crate::RunOptions { resume: true, ..*opts };
@@ -78,10 +71,7 @@ impl Study {
     /// # Errors
     /// I/O, or a failing baseline.
     pub fn prepare(&self) -> Result<(), crate::RunnerError> {
-        if let Some(s) = &self.sweep {
-            std::fs::create_dir_all(&self.dir).map_err(|e| crate::RunnerError::io(&self.dir, e))?;
-            s.write(&self.dir)?;
-        }
+        self.write_sweep_spec()?;
         self.experiments.iter().try_for_each(crate::experiment::prepare)
     }
 }
@@ -210,10 +200,7 @@ impl Study {
     /// # Errors
     /// As [`crate::experiment::run_experiments`], or I/O.
     pub fn run(&self, opts: &crate::RunOptions<'_>) -> Result<crate::ExperimentOutcome, crate::RunnerError> {
-        if let Some(s) = &self.sweep {
-            std::fs::create_dir_all(&self.dir).map_err(|e| crate::RunnerError::io(&self.dir, e))?;
-            s.write(&self.dir)?;
-        }
+        self.write_sweep_spec()?;
         let refs: Vec<&ValidExperiment> = self.experiments.iter().collect();
         crate::experiment::run_experiments(&refs, &self.dir, opts)
     }

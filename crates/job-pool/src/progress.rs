@@ -1,11 +1,11 @@
-//! Progress bars (indicatif): one per running run with steps/s. When stderr is not a terminal the
-//! bars hide themselves, and one line per finished run is printed instead.
+//! Progress bars (indicatif): one per running job with steps/s. When stderr is not a terminal the
+//! bars hide themselves, and [`Bar::line`] prints plain lines instead.
 
 use std::io::IsTerminal as _;
 
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle};
 
-/// The bars of an experiment.
+/// The bars of a pool.
 #[derive(Debug)]
 pub(crate) struct Progress {
     multi: Option<MultiProgress>,
@@ -13,9 +13,9 @@ pub(crate) struct Progress {
     plain: bool,
 }
 
-/// One run's bar.
+/// One job's bar.
 #[derive(Debug)]
-pub(crate) struct Bar {
+pub struct Bar {
     bar: Option<ProgressBar>,
     total: Option<ProgressBar>,
     plain: bool,
@@ -44,7 +44,7 @@ impl Progress {
         Self { multi: Some(multi), total: Some(total), plain: false }
     }
 
-    /// A bar for a run of `steps` steps.
+    /// A bar for a job of `steps` steps.
     pub(crate) fn start(&self, label: &str, steps: u64) -> Bar {
         let bar = self.multi.as_ref().map(|m| {
             let b = m.add(ProgressBar::new(steps));
@@ -64,14 +64,14 @@ impl Progress {
 
 impl Bar {
     /// Steps done.
-    pub(crate) fn set(&self, step: u64) {
+    pub fn set(&self, step: u64) {
         if let Some(b) = &self.bar {
             b.set_position(step);
         }
     }
 
-    /// A line about the run: above the bars on a terminal, alone when stderr is redirected.
-    pub(crate) fn line(&self, text: &str) {
+    /// A line about the job: above the bars on a terminal, alone when stderr is redirected.
+    pub fn line(&self, text: &str) {
         if self.plain {
             eprintln!("{text}");
         } else if let Some(b) = &self.bar {
@@ -80,7 +80,7 @@ impl Bar {
     }
 
     /// Ends the bar with a message.
-    pub(crate) fn finish(&self, msg: &'static str) {
+    pub fn finish(&self, msg: &'static str) {
         if let Some(b) = &self.bar {
             b.finish_with_message(msg);
         }
