@@ -9,7 +9,6 @@ use serde::de::DeserializeOwned;
 
 pub use rl_core::experiment::AgentBuilder;
 use rl_core::experiment::{EnvContext, EnvFactory};
-use toml_keys::locate;
 
 use crate::FieldError;
 
@@ -59,7 +58,7 @@ impl Registry {
         F: Fn(C, &EnvContext<'_>) -> Result<Box<dyn EnvFactory>, FieldError> + Send + Sync + 'static,
     {
         let entry = move |v: &toml::Value, ctx: &EnvContext<'_>| {
-            let (c, resolved) = parse_section::<C>(v)?;
+            let (c, resolved) = section::<C>(v)?;
             Ok((build(c, ctx)?, resolved))
         };
         self.envs.insert(tag.to_string(), Box::new(entry));
@@ -73,7 +72,7 @@ impl Registry {
         F: Fn(C) -> Result<AgentBuilder, FieldError> + Send + Sync + 'static,
     {
         let entry = move |v: &toml::Value| {
-            let (c, resolved) = parse_section::<C>(v)?;
+            let (c, resolved) = section::<C>(v)?;
             Ok((build(c)?, resolved))
         };
         self.agents.insert(tag.to_string(), Box::new(entry));
@@ -128,21 +127,7 @@ impl Registry {
     }
 }
 
-/// Deserialises a section as `C` through its TOML text, so that an error names the key it is at;
-/// returns it and its resolved form (every default filled in).
-fn parse_section<C: DeserializeOwned + Serialize>(v: &toml::Value) -> Result<(C, toml::Value), FieldError> {
-    let toml::Value::Table(t) = v else {
-        return Err(FieldError::new("", format!("must be a table, got a {}", v.type_str())));
-    };
-    let text = toml::to_string(t).map_err(|e| FieldError::new("", e))?;
-    let c: C = toml::from_str(&text).map_err(|e| {
-        // A span over the whole text (a missing field of the section) names the section itself.
-        let key = match e.span() {
-            Some(s) if s.start > 0 || s.end < text.len() => locate::dotted(&locate::path_at(&text, s.start)),
-            _ => String::new(),
-        };
-        FieldError::new(key, e.message())
-    })?;
-    let resolved = toml::Value::try_from(&c).map_err(|e| FieldError::new("", e))?;
-    Ok((c, resolved))
+/// `[env.<tag>]` or `[agent.<tag>]` as `C`, and its resolved form; the error names the key in it.
+fn section<C: DeserializeOwned + Serialize>(v: &toml::Value) -> Result<(C, toml::Value), FieldError> {
+    toml_keys::parse_section(v).map_err(|e| FieldError::new(e.key, e.message))
 }

@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use report::sweep::{PointSpec, Select, SweepSpec};
-use toml_keys::{Setting, Sweep, SweepError};
+use toml_keys::{Sweep, SweepError};
 
 use crate::config::{self, Experiment};
 use crate::{ConfigError, Overrides, Registry, ValidExperiment};
@@ -130,48 +130,22 @@ pub fn parse(
         }
     };
     let points = sweep.points().map_err(|e| sweep_error(text, path, e))?;
-    let point_exp = |settings: &[&Setting]| -> Result<Experiment, (String, String)> {
-        let mut t = doc.clone();
-        for s in settings {
-            toml_keys::set(&mut t, &s.key, s.value.clone()).map_err(|m| (s.origin.clone(), m))?;
-        }
-        let mut exp: Experiment = toml::Value::Table(t)
-            .try_into()
-            .map_err(|e: toml::de::Error| (settings[0].origin.clone(), e.message().to_string()))?;
+    let names = |e: &Experiment| e.arms.iter().map(|a| a.name.clone()).collect::<Vec<_>>();
+    let experiments = toml_keys::sweep::expand(&doc, &points, |p, t, whole| {
+        let mut exp: Experiment =
+            toml::Value::Table(t).try_into().map_err(|e: toml::de::Error| e.message().to_string())?;
         exp.apply(&Overrides { out: None, ..overrides.clone() });
         exp.base_dir.clone_from(&base_exp.base_dir);
         exp.output.clone_from(&dir);
-        Ok(exp)
-    };
-    let mut experiments = Vec::new();
-    let mut checked = std::collections::BTreeSet::new();
-    for p in &points {
-        // Each setting alone first, so that an error names the setting that causes it.
-        for s in &p.settings {
-            if !checked.insert(s.origin.clone()) {
-                continue;
-            }
-            let fail = |m: String| {
-                at(text, path, &s.origin, s.span.clone(), format!("{} = {}: {m}", s.key, s.value))
-            };
-            let mut exp = point_exp(&[s]).map_err(|(_, m)| fail(m))?;
-            exp.name.clone_from(&p.name);
-            exp.check(registry).map_err(|e| fail(format!("{}: {}", e.key, e.message)))?;
-        }
-        let all: Vec<&Setting> = p.settings.iter().collect();
-        let first = &p.settings[0];
-        let fail =
-            |m: String| at(text, path, &first.origin, first.span.clone(), format!("point {}: {m}", p.name));
-        let mut exp = point_exp(&all).map_err(|(_, m)| fail(m))?;
         exp.name.clone_from(&p.name);
-        let valid = exp.check(registry).map_err(|e| fail(format!("{}: {}", e.key, e.message)))?;
-        let arms: Vec<&str> = valid.experiment().arms.iter().map(|a| a.name.as_str()).collect();
-        let base_arms: Vec<&str> = base_exp.arms.iter().map(|a| a.name.as_str()).collect();
-        if arms != base_arms || valid.experiment().seeds != base_exp.seeds {
-            return Err(fail("a point may not change the arms' names or the seeds".into()));
+        let valid = exp.check(registry).map_err(|e| format!("{}: {}", e.key, e.message))?;
+        let v = valid.experiment();
+        if whole && (names(v) != names(&base_exp) || v.seeds != base_exp.seeds) {
+            return Err("a point may not change the arms' names or the seeds".into());
         }
-        experiments.push(valid);
-    }
+        Ok(valid)
+    })
+    .map_err(|e| sweep_error(text, path, e))?;
     let spec = SweepSpec {
         name: base_exp.name.clone(),
         select,

@@ -268,6 +268,45 @@ fn value_name(v: &Value) -> String {
     }
 }
 
+/// `doc` with `settings` set, in order.
+fn with_settings<'a>(doc: &Table, settings: impl IntoIterator<Item = &'a Setting>) -> Result<Table, String> {
+    let mut t = doc.clone();
+    for s in settings {
+        set(&mut t, &s.key, s.value.clone())?;
+    }
+    Ok(t)
+}
+
+/// Builds every point of a sweep from `doc` (the document without its `[sweep]`): the document with
+/// the point's settings goes to `build(point, document, whole)`. Each setting is first built alone
+/// (`whole` false, once however many points share it), so that an error names the setting that
+/// causes it (`KEY = VALUE: …`, at the setting); then the whole point (`point NAME: …`, at its
+/// first setting). Returns what `build` made of each whole point.
+///
+/// # Errors
+/// The first setting or point that cannot be set or that `build` refuses.
+pub fn expand<T>(
+    doc: &Table,
+    points: &[Point],
+    mut build: impl FnMut(&Point, Table, bool) -> Result<T, String>,
+) -> Result<Vec<T>, SweepError> {
+    let at =
+        |s: &Setting, message: String| SweepError { origin: s.origin.clone(), span: s.span.clone(), message };
+    let (mut built, mut checked) = (Vec::new(), std::collections::BTreeSet::new());
+    for p in points {
+        for s in &p.settings {
+            if checked.insert(s.origin.clone()) {
+                let fail = |m: String| at(s, format!("{} = {}: {m}", s.key, s.value));
+                build(p, with_settings(doc, [s]).map_err(fail)?, false).map_err(fail)?;
+            }
+        }
+        let Some(first) = p.settings.first() else { continue };
+        let fail = |m: String| at(first, format!("point {}: {m}", p.name));
+        built.push(build(p, with_settings(doc, &p.settings).map_err(fail)?, true).map_err(fail)?);
+    }
+    Ok(built)
+}
+
 /// Sets dotted `key` (`a.b[2].c`) in `doc` to `value`, creating missing tables on the way; a value
 /// already there, table or not, is replaced.
 ///

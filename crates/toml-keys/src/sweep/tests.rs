@@ -139,3 +139,56 @@ fn set_creates_replaces_and_indexes() {
     // Errors leave the document as it was.
     assert_eq!(doc["top"].as_integer(), Some(1));
 }
+
+const SMALL: &str = r#"x = 0
+[sweep.grid]
+a = [1, -1]
+b = [3, 7]
+"#;
+
+/// The points of SMALL, its document without the sweep, and a builder that sums `a` and `b`,
+/// refusing a negative `a` and, on a whole point, a sum of 8; `calls` counts (a, b, whole).
+fn expand_small(calls: &mut Vec<(i64, i64, bool)>) -> Result<Vec<i64>, super::SweepError> {
+    let mut doc: Table = SMALL.parse().unwrap();
+    let points = Sweep::take(&mut doc, SMALL).unwrap().unwrap().points().unwrap();
+    super::expand(&doc, &points, |_, t, whole| {
+        let get = |k: &str| t.get(k).and_then(Value::as_integer).unwrap_or(0);
+        calls.push((get("a"), get("b"), whole));
+        match (get("a"), get("a") + get("b")) {
+            (a, _) if a < 0 => Err("negative".into()),
+            (_, 8) if whole => Err("sum 8".into()),
+            (_, sum) => Ok(sum),
+        }
+    })
+}
+
+#[test]
+fn expand_builds_each_setting_alone_once_then_each_point() {
+    let mut calls = Vec::new();
+    let e = expand_small(&mut calls).unwrap_err();
+    // Point a-1_b-3 (1 + 3 = 4) passes; point a-1_b-7 sums to 8 and fails as a whole, at its first
+    // setting; a = 1 was checked alone once only.
+    assert_eq!(calls, [(1, 0, false), (0, 3, false), (1, 3, true), (0, 7, false), (1, 7, true)]);
+    assert_eq!(e.message, "point a-1_b-7: sum 8");
+    assert_eq!(e.origin, "sweep.grid.a[0]");
+    assert_eq!(line_col(SMALL, e.span.unwrap().start).0, 3);
+}
+
+#[test]
+fn expand_names_the_setting_that_fails_alone() {
+    let text = SMALL.replace("b = [3, 7]", "b = [3]");
+    let mut doc: Table = text.parse().unwrap();
+    let points = Sweep::take(&mut doc, &text).unwrap().unwrap().points().unwrap();
+    let sums = super::expand(&doc, &points[..1], |_, t, _| {
+        let get = |k: &str| t.get(k).and_then(Value::as_integer).unwrap_or(0);
+        Ok::<_, String>(get("a") + get("b"))
+    })
+    .unwrap();
+    assert_eq!(sums, [4]);
+    let e = super::expand(&doc, &points, |_, t, _| match t.get("a").and_then(Value::as_integer) {
+        Some(a) if a < 0 => Err(format!("{a} is negative")),
+        _ => Ok(()),
+    })
+    .unwrap_err();
+    assert_eq!((e.origin.as_str(), e.message.as_str()), ("sweep.grid.a[1]", "a = -1: -1 is negative"));
+}
