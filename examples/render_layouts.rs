@@ -8,7 +8,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use sim2d::{Baseline, Scene, Sim2dConfig, layout_family, render_png, render_svg, run_episode};
+use sim2d::{Baseline, Scene, Sim2dConfig, layout_family, render_file, run_episode};
 
 #[path = "support/cli.rs"]
 mod cli;
@@ -47,11 +47,7 @@ fn real_main() -> anyhow::Result<()> {
     scene.title = Some(format!("training (reactive baseline: {} steps)", ep.steps));
     for ext in ["svg", "png"] {
         let p = out.join(format!("fig2-training.{ext}"));
-        if ext == "svg" {
-            render_svg(&p, &[scene.clone()], 1)?
-        } else {
-            render_png(&p, &[scene.clone()], 1)?
-        }
+        render_file(&p, &[scene.clone()], 1)?;
         println!("wrote {}", p.display());
     }
 
@@ -86,11 +82,7 @@ fn real_main() -> anyhow::Result<()> {
             .collect();
         for ext in ["svg", "png"] {
             let p = out.join(format!("{file}.{ext}"));
-            if ext == "svg" {
-                render_svg(&p, &scenes, 5)?
-            } else {
-                render_png(&p, &scenes, 5)?
-            }
+            render_file(&p, &scenes, 5)?;
             println!("wrote {}", p.display());
         }
     }

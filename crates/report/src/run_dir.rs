@@ -202,6 +202,30 @@ impl std::fmt::Display for RunState {
     }
 }
 
+/// How many runs are in each state: `N runs: a finished, b with a checkpoint, c failed, d started
+/// without a checkpoint, e not started`.
+pub fn summary<'a>(states: impl IntoIterator<Item = &'a RunState>) -> String {
+    let mut n = [0usize; 5];
+    for s in states {
+        n[match s {
+            RunState::Finished => 0,
+            RunState::Checkpoint(_) => 1,
+            RunState::Failed(_) => 2,
+            RunState::Started => 3,
+            RunState::NotStarted => 4,
+        }] += 1;
+    }
+    format!(
+        "{} runs: {} finished, {} with a checkpoint, {} failed, {} started without a checkpoint, {} not started",
+        n.iter().sum::<usize>(),
+        n[0],
+        n[1],
+        n[2],
+        n[3],
+        n[4]
+    )
+}
+
 /// The state of the run in `run`; `checkpoint_step` reads the step of its checkpoint.
 ///
 /// # Errors

@@ -44,14 +44,9 @@ pub enum RunnerError {
     /// A Slurm command failed (`artpilot submit`, `artpilot status`).
     #[error("slurm: {0}")]
     Slurm(String),
-    /// An output file cannot be written as asked (its format or folder).
-    #[error("{}: {message}", path.display())]
-    Output {
-        /// The file asked for.
-        path: PathBuf,
-        /// What is wrong and what to do.
-        message: String,
-    },
+    /// A picture could not be drawn (`artpilot render`: its path, format or folder).
+    #[error(transparent)]
+    Render(#[from] sim2d::Sim2dError),
     /// A run directory holds results of a different configuration, or is otherwise unusable.
     #[error("{}: {message}", path.display())]
     RunDir {

@@ -25,24 +25,32 @@ struct Cli {
     command: Command,
 }
 
+/// The experiment file and its overrides (`run`, `submit`).
+#[derive(clap::Args, Debug)]
+struct ExperimentArgs {
+    /// The experiment file (e.g. configs/paper-2d.toml).
+    config: PathBuf,
+    /// Base output directory (replaces the config's `output`; results go to DIR/NAME/; for `submit`,
+    /// on a filesystem every node shares).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Keep only the first N seeds of the config.
+    #[arg(long)]
+    seeds: Option<usize>,
+    /// Training steps per run (replaces train.steps).
+    #[arg(long)]
+    steps: Option<u64>,
+}
+
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Runs every arm × seed of an experiment, then writes report.md, summary.json and the plots.
     Run {
-        /// The experiment file (e.g. configs/paper-2d.toml).
-        config: PathBuf,
-        /// Base output directory (replaces the config's `output`; results go to DIR/NAME/).
-        #[arg(long)]
-        out: Option<PathBuf>,
+        #[command(flatten)]
+        exp: ExperimentArgs,
         /// Runs at a time (each run uses one thread).
         #[arg(long, default_value_t = default_jobs(), value_parser = at_least_one)]
         jobs: usize,
-        /// Keep only the first N seeds of the config.
-        #[arg(long)]
-        seeds: Option<usize>,
-        /// Training steps per run (replaces train.steps).
-        #[arg(long)]
-        steps: Option<u64>,
         /// Continue unfinished runs from their checkpoints (finished runs are always skipped).
         #[arg(long)]
         resume: bool,
@@ -60,11 +68,8 @@ enum Command {
     /// Submits every unfinished run to Slurm as one job array (`artpilot run --only` per task),
     /// then a report job after it (afterany); prints the job ids.
     Submit {
-        /// The experiment file.
-        config: PathBuf,
-        /// Base output directory, on a filesystem every node shares (replaces the config's `output`).
-        #[arg(long)]
-        out: Option<PathBuf>,
+        #[command(flatten)]
+        exp: ExperimentArgs,
         /// Slurm partition (default: the `[slurm]` table's, else the cluster's default).
         #[arg(long)]
         partition: Option<String>,
@@ -77,12 +82,6 @@ enum Command {
         /// CPUs per task (default: `[slurm] cpus_per_task`, else 1: a run is single-threaded).
         #[arg(long)]
         cpus_per_task: Option<u32>,
-        /// Keep only the first N seeds of the config (as for `run`).
-        #[arg(long)]
-        seeds: Option<usize>,
-        /// Training steps per run (as for `run`).
-        #[arg(long)]
-        steps: Option<u64>,
         /// Print the sbatch scripts; submit nothing.
         #[arg(long)]
         dry_run: bool,
@@ -188,28 +187,27 @@ fn resume_command(
     c + &format!(" --jobs {jobs} --resume")
 }
 
-/// Flag values the config file is not to blame for.
-fn check_flags(config: &std::path::Path, seeds: Option<usize>, steps: Option<u64>) -> anyhow::Result<()> {
-    if seeds == Some(0) {
-        anyhow::bail!("--seeds 0: must be at least 1");
-    }
-    if steps == Some(0) {
-        anyhow::bail!("--steps 0: must be at least 1");
-    }
-    if let Some(n) = seeds {
-        let study = runner::study::load(config, &Overrides::default(), &Registry::default())?;
-        let all = study.experiments[0].experiment();
-        if n > all.seeds.len() {
-            anyhow::bail!(
-                "--seeds {n}: {} lists only {} seed(s) ({:?}); use --seeds {} or fewer",
-                config.display(),
-                all.seeds.len(),
-                all.seeds,
-                all.seeds.len()
-            );
+impl ExperimentArgs {
+    /// Checks the flags the config file is not to blame for, then loads the study with them.
+    fn load(&self) -> anyhow::Result<runner::Study> {
+        let (config, registry) = (&self.config, Registry::default());
+        if self.seeds == Some(0) {
+            anyhow::bail!("--seeds 0: must be at least 1");
         }
+        if self.steps == Some(0) {
+            anyhow::bail!("--steps 0: must be at least 1");
+        }
+        if let Some(n) = self.seeds {
+            let study = runner::study::load(config, &Overrides::default(), &registry)?;
+            let all = &study.experiments[0].experiment().seeds;
+            if n > all.len() {
+                let (c, k) = (config.display(), all.len());
+                anyhow::bail!("--seeds {n}: {c} lists only {k} seed(s) ({all:?}); use --seeds {k} or fewer");
+            }
+        }
+        let o = Overrides { seeds: self.seeds, steps: self.steps, out: self.out.clone() };
+        Ok(runner::study::load(config, &o, &registry)?)
     }
-    Ok(())
 }
 
 fn default_jobs() -> usize {
@@ -292,23 +290,22 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             );
             Ok(ExitCode::SUCCESS)
         }
-        Command::Submit { config, out, partition, time, mem, cpus_per_task, seeds, steps, dry_run } => {
-            check_flags(&config, seeds, steps)?;
-            let study = runner::study::load(&config, &Overrides { seeds, steps, out }, &Registry::default())?;
+        Command::Submit { exp: args, partition, time, mem, cpus_per_task, dry_run } => {
+            let study = args.load()?;
             let flags = slurm_array::SlurmConfig { partition, time, mem, cpus_per_task };
             if let Err(e) = flags.check() {
                 anyhow::bail!("--{} {}: {}", e.field.replace('_', "-"), e.value, e.reason);
             }
             let base = study.experiments[0].experiment().slurm.clone().unwrap_or_default();
             let mut task_flags = Vec::new();
-            if let Some(n) = seeds {
+            if let Some(n) = args.seeds {
                 task_flags.extend(["--seeds".to_string(), n.to_string()]);
             }
-            if let Some(n) = steps {
+            if let Some(n) = args.steps {
                 task_flags.extend(["--steps".to_string(), n.to_string()]);
             }
             let req = runner::cluster::SubmitRequest {
-                config: &config,
+                config: &args.config,
                 flags: task_flags,
                 resources: base.overridden_by(&flags),
                 dry_run,
@@ -339,44 +336,24 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
         }
         Command::Status { dir } => {
             let (lines, read_queue) = runner::cluster::status(&dir)?;
-            let mut counts = [0usize; 5];
-            let mut queued = 0;
             for l in &lines {
-                use runner::cluster::RunState as S;
-                let i = match &l.state {
-                    S::Finished => 0,
-                    S::Checkpoint(_) => 1,
-                    S::Failed(_) => 2,
-                    S::Started => 3,
-                    S::NotStarted => 4,
-                };
-                counts[i] += 1;
-                queued += usize::from(l.queued.is_some());
                 let q = l.queued.as_ref().map(|q| format!("; slurm: {q}")).unwrap_or_default();
                 outln!("{:<48} {}{q}", l.label, l.state);
             }
+            let queued = lines.iter().filter(|l| l.queued.is_some()).count();
             let slurm =
                 if read_queue { format!("; {queued} queued or running in Slurm") } else { String::new() };
-            outln!(
-                "{} runs: {} finished, {} with a checkpoint, {} failed, {} started without a checkpoint, {} not started{slurm}",
-                lines.len(),
-                counts[0],
-                counts[1],
-                counts[2],
-                counts[3],
-                counts[4]
-            );
+            outln!("{}{slurm}", report::run_dir::summary(lines.iter().map(|l| &l.state)));
             Ok(ExitCode::SUCCESS)
         }
-        Command::Run { config, out, jobs, seeds, steps, resume, quiet, stop_at_step, only } => {
-            check_flags(&config, seeds, steps)?;
-            let out_flag = out.clone();
-            let study = runner::study::load(&config, &Overrides { seeds, steps, out }, &Registry::default())?;
+        Command::Run { exp: args, jobs, resume, quiet, stop_at_step, only } => {
+            let study = args.load()?;
+            let (config, out_flag) = (&args.config, &args.out);
             if let Some(label) = only {
-                return run_only(&study, &config, &label, stop_at_step);
+                return run_only(&study, config, &label, stop_at_step);
             }
             let exp = study.experiments[0].experiment();
-            let inv = Invocation { seeds, steps };
+            let inv = Invocation { seeds: args.seeds, steps: args.steps };
             let inv_path = study.dir.join("invocation.json");
             if resume && let Ok(text) = std::fs::read_to_string(&inv_path) {
                 let before: Invocation = serde_json::from_str(&text)
@@ -385,7 +362,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                     anyhow::bail!(
                         "{} was started with other flags; continue it with: {}",
                         study.dir.display(),
-                        resume_command(&config, out_flag.as_deref(), &before, jobs)
+                        resume_command(config, out_flag.as_deref(), &before, jobs)
                     );
                 }
             }
@@ -437,7 +414,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 outln!(
                     "interrupted: checkpoints written under {}; continue with: {}",
                     outcome.dir.display(),
-                    resume_command(&config, out_flag.as_deref(), &inv, jobs)
+                    resume_command(config, out_flag.as_deref(), &inv, jobs)
                 );
                 return Ok(ExitCode::from(130));
             }

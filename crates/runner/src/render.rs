@@ -31,18 +31,7 @@ pub fn render_run(
         found: exp.env_tag().unwrap_or("").into(),
     };
     let c: Sim2dConfig = exp.env_section("sim2d").ok().flatten().ok_or_else(wrong)?;
-    let bad_output = |message: String| RunnerError::Output { path: out.to_path_buf(), message };
-    let png = match out.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
-        Some("png") => true,
-        Some("svg") => false,
-        Some(other) => return Err(bad_output(format!("unknown image format .{other}: use .svg or .png"))),
-        None => return Err(bad_output("has no extension: name a .svg or .png file".into())),
-    };
-    if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty())
-        && !parent.is_dir()
-    {
-        return Err(bad_output(format!("the folder {} does not exist", parent.display())));
-    }
+    sim2d::image_format(out)?;
     let cfg = c.check().map_err(|e| BuildError::component("env.sim2d", e))?;
     let layout = layout.unwrap_or(cfg.layout().name()).to_string();
     let mut env = env_named(&cfg, &layout)?;
@@ -52,30 +41,29 @@ pub fn render_run(
     let seed = seed.unwrap_or(info.plan.eval_seed);
     let mut traj = Vec::new();
     let ctx = format!("render {}", run_dir.display());
+    let watch = &mut |e: &sim2d::Sim2d| traj.push((e.pose().x, e.pose().y));
     let o = crate::evaluate::greedy_episode(
         &mut env,
         agent.as_mut(),
         clusterer.as_deref_mut(),
         seed,
         &ctx,
-        &mut |e: &sim2d::Sim2d| {
-            traj.push((e.pose().x, e.pose().y));
-        },
+        watch,
     )?;
-    let l = env.layout().clone();
-    let mut scene = sim2d::Scene::new(&l);
-    scene.car = Some(env.pose());
-    scene.trajectory = &traj;
-    scene.sensor_range = cfg.physics().sensor_range();
+    let (arm, run_seed, m) = (&info.plan.arm_name, info.plan.seed, model.as_str());
     let collision = if o.collided { ", collision" } else { "" };
-    scene.title = Some(format!(
-        "{} seed {}, {} model, layout {layout}, episode seed {seed}: {} steps{collision}",
-        info.plan.arm_name,
-        info.plan.seed,
-        model.as_str(),
+    let title = format!(
+        "{arm} seed {run_seed}, {m} model, layout {layout}, episode seed {seed}: {} steps{collision}",
         o.steps
-    ));
-    let r = if png { sim2d::render_png(out, &[scene], 1) } else { sim2d::render_svg(out, &[scene], 1) };
-    r.map_err(|e| bad_output(e.to_string()))?;
+    );
+    let l = env.layout().clone();
+    let scene = sim2d::Scene {
+        car: Some(env.pose()),
+        trajectory: &traj,
+        sensor_range: cfg.physics().sensor_range(),
+        title: Some(title),
+        ..sim2d::Scene::new(&l)
+    };
+    sim2d::render_file(out, &[scene], 1)?;
     Ok((o.reward, o.steps, o.collided))
 }

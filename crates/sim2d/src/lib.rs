@@ -23,7 +23,7 @@ pub use geometry::{
 };
 pub use layout::{FamilyRef, GeneratorSpec, Layout, LayoutRef, LayoutSpec, layout_family, layout_set};
 #[cfg(feature = "render")]
-pub use render::{Scene, render_png, render_svg};
+pub use render::{ImageFormat, Scene, image_format, render_file, render_png, render_svg};
 
 #[cfg(test)]
 mod tests;

@@ -90,6 +90,57 @@ pub fn render_png(path: &Path, scenes: &[Scene<'_>], cols: usize) -> Result<(), 
     root.present().map_err(|e| err(path, e))
 }
 
+/// An image format [`render_file`] writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ImageFormat {
+    /// `.svg`.
+    Svg,
+    /// `.png`.
+    Png,
+}
+
+/// The format of `path` by its extension (`.svg` or `.png`, any case), checking that its folder
+/// exists, so that a bad path is refused before any work.
+///
+/// # Errors
+/// [`Sim2dError::Render`] for another or no extension, or a missing folder.
+pub fn image_format(path: &Path) -> Result<ImageFormat, Sim2dError> {
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let format = match ext.as_deref() {
+        Some("png") => ImageFormat::Png,
+        Some("svg") => ImageFormat::Svg,
+        Some(other) => return Err(err(path, format!("unknown image format .{other}: use .svg or .png"))),
+        None => return Err(err(path, "has no extension: name a .svg or .png file")),
+    };
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty())
+        && !parent.is_dir()
+    {
+        return Err(err(path, format!("the folder {} does not exist", parent.display())));
+    }
+    Ok(format)
+}
+
+/// Writes `scenes` as a grid of `cols` columns in the format of `path`'s extension, atomically
+/// (drawn into a temporary file beside it, then renamed).
+///
+/// # Errors
+/// As [`image_format`]; a drawing or I/O failure.
+pub fn render_file(path: &Path, scenes: &[Scene<'_>], cols: usize) -> Result<(), Sim2dError> {
+    let format = image_format(path)?;
+    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let ext = if format == ImageFormat::Png { "png" } else { "svg" };
+    let tmp = path.with_file_name(format!(".{name}.{}.tmp.{ext}", std::process::id()));
+    let drawn = match format {
+        ImageFormat::Png => render_png(&tmp, scenes, cols),
+        ImageFormat::Svg => render_svg(&tmp, scenes, cols),
+    };
+    let r = drawn.and_then(|()| std::fs::rename(&tmp, path).map_err(|e| err(path, e)));
+    if r.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    r
+}
+
 fn err(path: &Path, e: impl std::fmt::Display) -> Sim2dError {
     Sim2dError::Render { path: path.display().to_string(), detail: e.to_string() }
 }
