@@ -103,6 +103,31 @@ impl RunResult {
     }
 }
 
+/// Keeps the error of a failed run in `<dir>/error.txt` (the error, then each `caused by:` line),
+/// for `artpilot status`; best effort, since the error itself is what the caller reports.
+pub fn write_error(dir: &Path, e: &dyn std::error::Error) {
+    let mut text = e.to_string();
+    let mut source = e.source();
+    while let Some(s) = source {
+        text.push_str(&format!("\ncaused by: {s}"));
+        source = s.source();
+    }
+    text.push('\n');
+    let _ = rl_core::io::write_atomic(&dir.join(ERROR_FILE), text.as_bytes());
+}
+
+/// Removes the error file of a run that has now finished.
+///
+/// # Errors
+/// I/O.
+pub fn clear_error(dir: &Path) -> Result<(), ReportError> {
+    let path = dir.join(ERROR_FILE);
+    match std::fs::remove_file(&path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(ReportError::io(&path, e)),
+        _ => Ok(()),
+    }
+}
+
 /// The runs (directories with a `run.json`) up to three levels below `dir`, relative to it, sorted.
 fn runs_below(dir: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();

@@ -48,6 +48,61 @@ impl UpdateStats {
     }
 }
 
+/// The losses of the updates since the last record, summed, and their means.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct UpdateSums {
+    /// Sum of `q_loss`.
+    pub q_sum: f64,
+    /// Sum of `policy_loss` over the updates that trained the actor.
+    pub p_sum: f64,
+    /// Updates summed.
+    pub n_updates: u64,
+    /// Updates that trained the actor (all of DDPG's; every `policy_delay`-th of TD3's).
+    pub n_policy: u64,
+    /// The extra losses: name, sum, count.
+    pub extra: Vec<(String, f64, u64)>,
+}
+
+/// Means of [`UpdateSums`]: `None` where nothing was summed.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct UpdateMeans {
+    /// Mean `q_loss`.
+    pub q_loss: Option<f64>,
+    /// Mean `policy_loss`.
+    pub policy_loss: Option<f64>,
+    /// Mean of each extra loss, in the order they first appeared.
+    pub extra: Vec<(String, f64)>,
+}
+
+impl UpdateSums {
+    /// Adds one update's losses.
+    pub fn add(&mut self, u: &UpdateStats) {
+        self.q_sum += u.q_loss;
+        self.n_updates += 1;
+        if let Some(p) = u.policy_loss {
+            self.p_sum += p;
+            self.n_policy += 1;
+        }
+        for (name, v) in u.extra.iter() {
+            match self.extra.iter_mut().find(|e| e.0 == name) {
+                Some(e) => (e.1, e.2) = (e.1 + v, e.2 + 1),
+                None => self.extra.push((name.to_string(), v, 1)),
+            }
+        }
+    }
+
+    /// The means so far, and a fresh start for the next record.
+    pub fn take_means(&mut self) -> UpdateMeans {
+        let mean = |s: f64, n: u64| if n == 0 { None } else { Some(s / n as f64) };
+        let s = std::mem::take(self);
+        UpdateMeans {
+            q_loss: mean(s.q_sum, s.n_updates),
+            policy_loss: mean(s.p_sum, s.n_policy),
+            extra: s.extra.into_iter().map(|(name, sum, n)| (name, sum / n as f64)).collect(),
+        }
+    }
+}
+
 /// Up to [`ExtraLosses::CAPACITY`] named losses, stored inline (an update never allocates).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ExtraLosses {

@@ -12,7 +12,7 @@ pub mod rng;
 mod spec;
 pub mod trail;
 
-pub use agent::{Agent, ExtraLosses, Mode, Transition, UpdateStats};
+pub use agent::{Agent, ExtraLosses, Mode, Transition, UpdateMeans, UpdateStats, UpdateSums};
 pub use cluster::{Clusterer, Resonance};
 pub use env::{Env, Step, StepInfo, check_action};
 pub use error::{

@@ -263,3 +263,22 @@ fn greedy_episode_sums_the_external_reward_to_the_end() {
     let all = greedy_episodes(&mut env, &mut agent, Some(&mut OneCategory), 3, 10, "t").unwrap();
     assert_eq!(all.iter().map(|o| o.reward).collect::<Vec<_>>(), [5.5; 3]);
 }
+
+#[test]
+fn update_sums_average_each_loss_over_its_own_updates() {
+    let mut sums = UpdateSums::default();
+    let mut td3 = UpdateStats::new(1.0, None);
+    td3.extra.push("q2_loss", 3.0);
+    sums.add(&td3);
+    let mut second = UpdateStats::new(2.0, Some(-4.0));
+    second.extra.push("q2_loss", 5.0);
+    sums.add(&second);
+    let m = sums.take_means();
+    // q_loss over 2 updates, policy_loss over the 1 that trained the actor, q2_loss over 2.
+    assert_eq!(m.q_loss, Some(1.5));
+    assert_eq!(m.policy_loss, Some(-4.0));
+    assert_eq!(m.extra, [("q2_loss".to_string(), 4.0)]);
+    // Taking the means starts the next record afresh.
+    assert_eq!(sums, UpdateSums::default());
+    assert_eq!(sums.take_means(), UpdateMeans::default());
+}

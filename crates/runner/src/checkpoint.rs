@@ -5,7 +5,8 @@
 //! streams), the current state vector, then each component's `Persist` state: agent (with its
 //! replay buffer), clusterer, shaper, environment (if resumable mid-episode).
 
-use std::io::{Read, Write};
+use std::io::{BufReader, Read, Write};
+use std::path::Path;
 
 use rl_core::persist::{read_f32s, read_header, read_value, write_f32s, write_header, write_value};
 use rl_core::{PersistError, Real};
@@ -89,11 +90,8 @@ impl Run {
     pub fn resume(plan: RunPlan, factory: &dyn Factory) -> Result<Run, RunnerError> {
         let path = plan.dir.join(CHECKPOINT);
         let perr = |source| RunnerError::Persist(format!("reading {}", path.display()), source);
-        let file = std::fs::File::open(&path).map_err(|e| RunnerError::io(&path, e))?;
-        let mut r = std::io::BufReader::new(file);
+        let (mut r, meta) = read_meta(&path)?;
         let r: &mut dyn Read = &mut r;
-        read_header(r, TAG, VERSION, "run checkpoint").map_err(perr)?;
-        let meta: Meta = read_value(r, "run checkpoint").map_err(perr)?;
         if meta.plan != plan {
             return Err(RunnerError::RunDir {
                 path: plan.dir.clone(),
@@ -140,15 +138,20 @@ impl Run {
     }
 }
 
+/// Opens a checkpoint and reads its header and metadata.
+fn read_meta(path: &Path) -> Result<(BufReader<std::fs::File>, Meta), RunnerError> {
+    let f = std::fs::File::open(path).map_err(|e| RunnerError::io(path, e))?;
+    let mut r = BufReader::new(f);
+    let perr = |source| RunnerError::Persist(format!("reading {}", path.display()), source);
+    read_header(&mut r, TAG, VERSION, "run checkpoint").map_err(perr)?;
+    let meta: Meta = read_value(&mut r, "run checkpoint").map_err(perr)?;
+    Ok((r, meta))
+}
+
 /// The training step a run's checkpoint holds (its header and metadata only are read).
 ///
 /// # Errors
 /// A missing, foreign or malformed checkpoint.
-pub fn checkpoint_step(path: &std::path::Path) -> Result<u64, RunnerError> {
-    let f = std::fs::File::open(path).map_err(|e| RunnerError::io(path, e))?;
-    let mut r = std::io::BufReader::new(f);
-    let perr = |source| RunnerError::Persist(format!("reading {}", path.display()), source);
-    read_header(&mut r, TAG, VERSION, "run checkpoint").map_err(perr)?;
-    let meta: Meta = read_value(&mut r, "run checkpoint").map_err(perr)?;
-    Ok(meta.counters.step)
+pub fn checkpoint_step(path: &Path) -> Result<u64, RunnerError> {
+    Ok(read_meta(path)?.1.counters.step)
 }

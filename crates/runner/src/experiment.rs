@@ -116,22 +116,11 @@ pub fn execute_run(
     let dir = plan.dir.clone();
     let r = execute(valid, plan, opts, progress);
     // A failure is kept beside the run (`artpilot status` shows it) until the run finishes.
-    let err_path = dir.join(ERROR_FILE);
     match &r {
-        Err(e) if dir.join("run.json").is_file() && !matches!(e, RunnerError::RunDir { .. }) => {
-            let mut text = e.to_string();
-            let mut source = std::error::Error::source(e);
-            while let Some(s) = source {
-                text.push_str(&format!("\ncaused by: {s}"));
-                source = s.source();
-            }
-            text.push('\n');
-            // Best effort: the error itself is what the caller reports.
-            let _ = rl_core::io::write_atomic(&err_path, text.as_bytes());
+        Err(e) if dir.join(RUN_INFO).is_file() && !matches!(e, RunnerError::RunDir { .. }) => {
+            report::run_dir::write_error(&dir, e);
         }
-        Ok(RunStatus::Finished) if err_path.exists() => {
-            std::fs::remove_file(&err_path).map_err(|e| RunnerError::io(&err_path, e))?;
-        }
+        Ok(RunStatus::Finished) => report::run_dir::clear_error(&dir)?,
         _ => {}
     }
     r

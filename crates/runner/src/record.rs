@@ -17,23 +17,21 @@ impl Run {
     /// best model when the evaluation is the best so far.
     pub(crate) fn record(&mut self) -> Result<(), RunnerError> {
         let reward = self.evaluate()?;
-        let mean = |s: f64, n: u64| if n == 0 { None } else { Some(s / n as f64) };
         let c = &mut self.c;
+        let means = c.losses.take_means();
         self.rows.push(MetricsRow {
             step: c.step,
             avg_episode_reward: reward,
-            q_loss: mean(c.q_sum, c.n_updates),
-            policy_loss: mean(c.p_sum, c.n_policy),
+            q_loss: means.q_loss,
+            policy_loss: means.policy_loss,
             categories: self.clusterer.as_ref().map_or(0, |c| c.n_categories() as u64),
             episodes: c.episodes,
             obs_clipped: c.obs_clipped,
             server_restarts: c.server_restarts,
             wall_seconds: c.wall,
         });
-        (c.q_sum, c.p_sum, c.n_updates, c.n_policy) = (0.0, 0.0, 0, 0);
-        for (loss, sum, n) in c.extra.drain(..) {
-            self.losses.push(LossRow { step: c.step, loss, mean: sum / n as f64 });
-        }
+        let step = c.step;
+        self.losses.extend(means.extra.into_iter().map(|(loss, mean)| LossRow { step, loss, mean }));
         self.write_records()?;
         if self.best.is_none_or(|b| reward > b.reward) {
             self.best = Some(Best { step: self.c.step, reward });

@@ -8,7 +8,7 @@ use curiosity::{RewardShaper, ShapeInput};
 use rand::RngExt;
 use rl_core::episode::{ComponentError, observe_state};
 use rl_core::rng::{RlRng, stream};
-use rl_core::{Agent, Clusterer, Env, EnvSpec, Mode, PersistError, Real, Resonance, Transition, UpdateStats};
+use rl_core::{Agent, Clusterer, Env, EnvSpec, Mode, PersistError, Real, Resonance, Transition, UpdateSums};
 use serde::{Deserialize, Serialize};
 
 use crate::metrics::MetricsRow;
@@ -43,34 +43,11 @@ pub(crate) struct Counters {
     pub episodes: u64,
     pub obs_clipped: u64,
     pub need_reset: bool,
-    pub q_sum: f64,
-    pub p_sum: f64,
-    pub n_updates: u64,
-    /// Updates that trained the actor (all of DDPG's; every `policy_delay`-th of TD3's).
-    pub n_policy: u64,
-    /// The agent's extra losses (TD3: `q2_loss`): name, sum, count since the last record.
-    pub extra: Vec<(String, f64, u64)>,
+    /// The losses since the last record.
+    pub losses: UpdateSums,
     /// Backend (server) failures since the run started, each of which cut an episode short.
     pub server_restarts: u64,
     pub wall: f64,
-}
-
-impl Counters {
-    /// Adds one update's losses to the sums of the current record.
-    fn add(&mut self, u: &UpdateStats) {
-        self.q_sum += u.q_loss;
-        self.n_updates += 1;
-        if let Some(p) = u.policy_loss {
-            self.p_sum += p;
-            self.n_policy += 1;
-        }
-        for (name, v) in u.extra.iter() {
-            match self.extra.iter_mut().find(|e| e.0 == name) {
-                Some(e) => (e.1, e.2) = (e.1 + v, e.2 + 1),
-                None => self.extra.push((name.to_string(), v, 1)),
-            }
-        }
-    }
 }
 
 /// Every component and counter of a run in progress.
@@ -280,7 +257,7 @@ impl Run {
         };
         self.agent.observe(t).map_err(self.agent_err("observe"))?;
         if let Some(u) = self.agent.update(&mut self.rng.replay).map_err(self.agent_err("update"))? {
-            self.c.add(&u);
+            self.c.losses.add(&u);
         }
         self.c.step += 1;
         if st.terminated || st.truncated {
