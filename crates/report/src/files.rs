@@ -287,6 +287,21 @@ pub struct EpisodeRow {
 }
 
 impl EpisodeRow {
+    /// The row of greedy episode `episode` of `model` on `layout`.
+    pub fn new(model: Model, layout: &str, episode: u32, o: &rl_core::episode::EpisodeOutcome) -> Self {
+        Self {
+            model,
+            layout: layout.to_string(),
+            episode,
+            reward: o.reward,
+            steps: o.steps,
+            collided: o.collided,
+            path_length: o.trail.map(|t| t.path_length),
+            max_distance: o.trail.map(|t| t.max_distance),
+            cells_visited: o.trail.map(|t| t.cells_visited),
+        }
+    }
+
     fn has_extra(&self) -> bool {
         self.path_length.is_some() || self.max_distance.is_some() || self.cells_visited.is_some()
     }

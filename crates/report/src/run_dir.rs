@@ -128,6 +128,38 @@ pub fn clear_error(dir: &Path) -> Result<(), ReportError> {
     }
 }
 
+/// The command-line overrides a study was started with, kept in `<dir>/invocation.json` so that
+/// `--resume` continues the same study (and refuses another).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Invocation {
+    /// `--seeds N`.
+    pub seeds: Option<usize>,
+    /// `--steps S`.
+    pub steps: Option<u64>,
+}
+
+/// The file of [`Invocation`].
+pub const INVOCATION_FILE: &str = "invocation.json";
+
+impl Invocation {
+    /// Reads `<dir>/invocation.json` (`None` if the study has none yet).
+    ///
+    /// # Errors
+    /// A malformed file.
+    pub fn read(dir: &Path) -> Result<Option<Self>, ReportError> {
+        let path = dir.join(INVOCATION_FILE);
+        if path.is_file() { read_json(&path).map(Some) } else { Ok(None) }
+    }
+
+    /// Writes `<dir>/invocation.json` atomically.
+    ///
+    /// # Errors
+    /// I/O.
+    pub fn write(&self, dir: &Path) -> Result<(), ReportError> {
+        write_json(&dir.join(INVOCATION_FILE), self)
+    }
+}
+
 /// The runs (directories with a `run.json`) up to three levels below `dir`, relative to it, sorted.
 fn runs_below(dir: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();

@@ -52,19 +52,8 @@ impl Run {
                     Model::Best => (best_agent.as_mut(), best_clusterer.as_deref_mut()),
                 };
                 let (n, seed) = (plan.generalization_episodes, plan.eval_seed);
-                for (k, o) in (0..n).zip(greedy_episodes(env.as_mut(), agent, cl, n, seed, &ctx)?) {
-                    rows.push(EpisodeRow {
-                        model,
-                        layout: layout.clone(),
-                        episode: k,
-                        reward: o.reward,
-                        steps: o.steps,
-                        collided: o.collided,
-                        path_length: o.trail.map(|t| t.path_length),
-                        max_distance: o.trail.map(|t| t.max_distance),
-                        cells_visited: o.trail.map(|t| t.cells_visited),
-                    });
-                }
+                let eps = greedy_episodes(env.as_mut(), agent, cl, n, seed, &ctx)?;
+                rows.extend((0..n).zip(&eps).map(|(k, o)| EpisodeRow::new(model, &layout, k, o)));
             }
         }
         Ok(rows)

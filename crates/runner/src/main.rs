@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Parser, Subcommand};
+use report::run_dir::Invocation;
 use runner::metrics::Model;
 use runner::{Overrides, Registry, RunOptions, RunStatus};
 
@@ -162,14 +163,6 @@ fn at_least_one_u32(s: &str) -> Result<u32, String> {
     at_least_one(s).and_then(|n| u32::try_from(n).map_err(|e| e.to_string()))
 }
 
-/// The overrides a run was started with, kept in `<dir>/invocation.json` so that `--resume` continues
-/// the same experiment (and refuses another).
-#[derive(Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-struct Invocation {
-    seeds: Option<usize>,
-    steps: Option<u64>,
-}
-
 /// `artpilot run …` with the given flags: the command that continues an interrupted run.
 fn resume_command(
     config: &std::path::Path,
@@ -268,26 +261,14 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 );
                 return Ok(ExitCode::from(2));
             }
-            let exp = study.experiments[0].experiment();
-            let what = match &study.sweep {
-                Some(s) => {
-                    for (i, p) in s.points.iter().enumerate() {
-                        let set: Vec<String> = p.settings.iter().map(|(k, v)| format!("{k} = {v}")).collect();
-                        outln!("point {}: {} ({})", i + 1, p.name, set.join(", "));
-                    }
-                    format!("sweep {:?}: {} points ×", s.name, s.points.len())
+            if let Some(s) = &study.sweep {
+                for (i, p) in s.points.iter().enumerate() {
+                    let set: Vec<String> = p.settings.iter().map(|(k, v)| format!("{k} = {v}")).collect();
+                    outln!("point {}: {} ({})", i + 1, p.name, set.join(", "));
                 }
-                None => format!("experiment {:?}:", exp.name),
-            };
-            outln!(
-                "{}: ok — {what} {} arms × {} seeds × {} steps, records every {} steps, output {}",
-                config.display(),
-                exp.arms.len(),
-                exp.seeds.len(),
-                exp.train.steps,
-                exp.eval.every,
-                study.dir.display()
-            );
+            }
+            let (every, dir) = (study.experiments[0].experiment().eval.every, study.dir.display());
+            outln!("{}: ok — {}, records every {every} steps, output {dir}", config.display(), study.size());
             Ok(ExitCode::SUCCESS)
         }
         Command::Submit { exp: args, partition, time, mem, cpus_per_task, dry_run } => {
@@ -352,19 +333,16 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             if let Some(label) = only {
                 return run_only(&study, config, &label, stop_at_step);
             }
-            let exp = study.experiments[0].experiment();
             let inv = Invocation { seeds: args.seeds, steps: args.steps };
-            let inv_path = study.dir.join("invocation.json");
-            if resume && let Ok(text) = std::fs::read_to_string(&inv_path) {
-                let before: Invocation = serde_json::from_str(&text)
-                    .map_err(|e| anyhow::anyhow!("{}: {e}", inv_path.display()))?;
-                if before != inv {
-                    anyhow::bail!(
-                        "{} was started with other flags; continue it with: {}",
-                        study.dir.display(),
-                        resume_command(config, out_flag.as_deref(), &before, jobs)
-                    );
-                }
+            if resume
+                && let Some(before) = Invocation::read(&study.dir)?
+                && before != inv
+            {
+                let again = resume_command(config, out_flag.as_deref(), &before, jobs);
+                anyhow::bail!(
+                    "{} was started with other flags; continue it with: {again}",
+                    study.dir.display()
+                );
             }
             let problems = study.not_runnable();
             if !problems.is_empty() {
@@ -384,21 +362,8 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 eprintln!("\nstopping: every run checkpoints at its next step (Ctrl-C again to quit now)");
             })
             .map_err(|e| anyhow::anyhow!("installing the Ctrl-C handler: {e}"))?;
-            let what = match &study.sweep {
-                Some(s) => format!("sweep {}: {} points ×", s.name, s.points.len()),
-                None => format!("experiment {}:", exp.name),
-            };
-            eprintln!(
-                "{what} {} arms × {} seeds × {} steps on {} threads → {}",
-                exp.arms.len(),
-                exp.seeds.len(),
-                exp.train.steps,
-                jobs,
-                study.dir.display()
-            );
-            std::fs::create_dir_all(&study.dir)?;
-            let text = serde_json::to_string_pretty(&inv)? + "\n";
-            rl_core::io::write_atomic(&inv_path, text.as_bytes())?;
+            eprintln!("{} on {jobs} threads → {}", study.size(), study.dir.display());
+            inv.write(&study.dir)?;
             let started = std::time::Instant::now();
             let opts = RunOptions { jobs, resume, stop: &STOP, stop_at: stop_at_step, progress: !quiet };
             let outcome = study.run(&opts)?;

@@ -56,14 +56,6 @@ pub fn render_run(
         "{arm} seed {run_seed}, {m} model, layout {layout}, episode seed {seed}: {} steps{collision}",
         o.steps
     );
-    let l = env.layout().clone();
-    let scene = sim2d::Scene {
-        car: Some(env.pose()),
-        trajectory: &traj,
-        sensor_range: cfg.physics().sensor_range(),
-        title: Some(title),
-        ..sim2d::Scene::new(&l)
-    };
-    sim2d::render_file(out, &[scene], 1)?;
+    sim2d::render_file(out, &[sim2d::Scene::of(&env, &traj, title)], 1)?;
     Ok((o.reward, o.steps, o.collided))
 }

@@ -195,6 +195,16 @@ impl Study {
         Ok(report::sweep::sweep_console(&r, &files))
     }
 
+    /// `experiment "NAME": A arms × S seeds × N steps`, or `sweep "NAME": P points × A arms × …`.
+    pub fn size(&self) -> String {
+        let e = self.experiments[0].experiment();
+        let what = match &self.sweep {
+            Some(s) => format!("sweep {:?}: {} points ×", s.name, s.points.len()),
+            None => format!("experiment {:?}:", e.name),
+        };
+        format!("{what} {} arms × {} seeds × {} steps", e.arms.len(), e.seeds.len(), e.train.steps)
+    }
+
     /// Every experiment's environments' reasons not to run here, without repeats.
     pub fn not_runnable(&self) -> Vec<String> {
         let mut out: Vec<String> = Vec::new();

@@ -51,6 +51,18 @@ impl<'a> Scene<'a> {
             title: Some(layout.name().to_string()),
         }
     }
+
+    /// `env` as it is now: its layout, the car at its pose with rays at its sensor range, and
+    /// `trajectory`, under `title`.
+    pub fn of(env: &'a crate::Sim2d, trajectory: &'a [(f64, f64)], title: String) -> Self {
+        Self {
+            car: Some(env.pose()),
+            sensor_range: env.physics().sensor_range(),
+            trajectory,
+            title: Some(title),
+            ..Self::new(env.layout())
+        }
+    }
 }
 
 /// Pixel size of one field in a picture.
