@@ -23,8 +23,8 @@ pub use error::ReportError;
 pub use files::{EpisodeRow, MetricsRow, Model};
 pub use markdown::{console_summary, markdown};
 pub use spec::{
-    ArmKind, ArmSpec, BaselineSpec, EnvKind, EvalSpec, FamilySpec, PaperTable, ReportSpec, SPEC_FILE,
-    SPEC_FORMAT,
+    ArmKind, ArmSpec, BaselineSpec, EnvKind, EvalSpec, FamilySpec, PaperTable, ReportConfig, ReportSpec,
+    SPEC_FILE, SPEC_FORMAT,
 };
 
 /// Builds the report of the experiment directory `dir` from `spec` and the runs' files, and writes

@@ -79,6 +79,15 @@ pub enum ArmKind {
 }
 
 impl ArmKind {
+    /// The kind of an arm with or without a clusterer and curiosity (curiosity needs a clusterer).
+    pub fn of(clusterer: bool, curiosity: bool) -> Self {
+        match (clusterer, curiosity) {
+            (false, _) => Self::Plain,
+            (true, false) => Self::Clustered,
+            (true, true) => Self::Curious,
+        }
+    }
+
     /// The paper's name of the algorithm.
     pub fn paper_name(self) -> &'static str {
         match self {
@@ -97,6 +106,16 @@ pub struct FamilySpec {
     pub name: String,
     /// Its layouts as named in generalization.csv, in "Index" order.
     pub layouts: Vec<String>,
+}
+
+/// An experiment's `[report]` section.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReportConfig {
+    /// Print the paper's own table beside ours.
+    pub paper_table: Option<PaperTable>,
+    /// A scripted baseline policy of the environment shown as a reference row (sim2d: `reactive`).
+    pub baseline: Option<String>,
 }
 
 /// A table of the paper.

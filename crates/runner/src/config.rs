@@ -105,27 +105,12 @@ pub enum ClustererConfig {
     FuzzyArt(fuzzy_art::FuzzyArtParams<f32>),
 }
 
-/// `[report]`.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct ReportConfig {
-    /// Print the paper's own table beside ours.
-    pub paper_table: Option<report::PaperTable>,
-    /// A scripted baseline policy of the environment shown as a reference row (sim2d: `reactive`).
-    pub baseline: Option<String>,
-}
-
-/// What an arm is, by its components (the report's kinds: DDPG, FARTDDPG, curiosity-FARTDDPG).
-pub type ArmKind = report::ArmKind;
+pub use report::{ArmKind, ReportConfig};
 
 impl ArmConfig {
     /// The arm's kind (whatever its agent: a TD3 arm without clusterer is `Plain`).
     pub fn kind(&self) -> ArmKind {
-        match (&self.clusterer, &self.curiosity) {
-            (None, _) => ArmKind::Plain,
-            (Some(_), None) => ArmKind::Clustered,
-            (Some(_), Some(_)) => ArmKind::Curious,
-        }
+        ArmKind::of(self.clusterer.is_some(), self.curiosity.is_some())
     }
 }
 

@@ -43,7 +43,7 @@ pub enum RunnerError {
     },
     /// A Slurm command failed (`artpilot submit`, `artpilot status`).
     #[error("slurm: {0}")]
-    Slurm(String),
+    Slurm(#[from] slurm_array::SlurmError),
     /// A picture could not be drawn (`artpilot render`: its path, format or folder).
     #[error(transparent)]
     Render(#[from] sim2d::Sim2dError),
@@ -53,14 +53,6 @@ pub enum RunnerError {
         /// The directory.
         path: PathBuf,
         /// What is wrong and what to do.
-        message: String,
-    },
-    /// A results file could not be parsed.
-    #[error("{}: {message}", path.display())]
-    Results {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong.
         message: String,
     },
     /// A result file or the report failed (the `report` crate).

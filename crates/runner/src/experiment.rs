@@ -190,7 +190,7 @@ pub fn prepare(valid: &ValidExperiment) -> Result<(), RunnerError> {
     std::fs::create_dir_all(&edir).map_err(|e| RunnerError::io(&edir, e))?;
     let toml_path = edir.join("experiment.toml");
     let text = toml::to_string(valid.resolved())
-        .map_err(|e| RunnerError::Results { path: toml_path.clone(), message: e.to_string() })?;
+        .map_err(|e| RunnerError::io(&toml_path, std::io::Error::other(e)))?;
     rl_core::io::write_atomic(&toml_path, text.as_bytes()).map_err(|e| RunnerError::io(&toml_path, e))?;
     crate::spec::report_spec(valid)?.write(&edir)?;
     Ok(())

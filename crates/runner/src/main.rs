@@ -285,13 +285,8 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             if let Some(n) = args.steps {
                 task_flags.extend(["--steps".to_string(), n.to_string()]);
             }
-            let req = runner::cluster::SubmitRequest {
-                config: &args.config,
-                flags: task_flags,
-                resources: base.overridden_by(&flags),
-                dry_run,
-            };
-            let o = runner::cluster::submit(&study, &req)?;
+            let resources = base.overridden_by(&flags);
+            let o = runner::cluster::submit(&study, &args.config, &task_flags, resources, dry_run)?;
             if dry_run {
                 for (path, text) in &o.scripts {
                     outln!("# {}\n{text}", path.display());

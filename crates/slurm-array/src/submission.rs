@@ -165,3 +165,64 @@ impl Submissions {
         Ok(submission)
     }
 }
+
+/// A submission to make from a directory: an array of `command TASK` tasks, then `after` once every
+/// task has ended.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Request {
+    /// The array's name; the follow-up job is `<name>-report`.
+    pub name: String,
+    /// The program and leading arguments of every task (absolute paths, so that nodes find them).
+    pub command: Vec<String>,
+    /// The last argument of each task.
+    pub tasks: Vec<String>,
+    /// The follow-up job's program and arguments (it runs on one CPU).
+    pub after: Vec<String>,
+    /// Resources per task.
+    pub resources: crate::SlurmConfig,
+    /// Write the scripts' text only; submit nothing.
+    pub dry_run: bool,
+}
+
+/// What [`submit`] did (or, for a dry run, would do).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Outcome {
+    /// The tasks, in index order.
+    pub tasks: Vec<String>,
+    /// The scripts (arrays, then the follow-up job), with their text.
+    pub scripts: Vec<(PathBuf, String)>,
+    /// The submission, unless a dry run (or no tasks).
+    pub submitted: Option<Submission>,
+}
+
+/// Makes the scripts of `req` in `<dir>/slurm/` and, unless a dry run or there are no tasks,
+/// refuses while an earlier task of `dir` is queued, calls `ready` (e.g. to write what the tasks
+/// read), then submits ([`Submissions::submit`]).
+///
+/// # Errors
+/// A queued earlier task, `ready`'s error, I/O, or sbatch failing.
+pub fn submit<E: From<SlurmError>>(
+    dir: &Path,
+    req: Request,
+    ready: impl FnOnce() -> Result<(), E>,
+) -> Result<Outcome, E> {
+    let resources = crate::SlurmConfig { cpus_per_task: Some(1), ..req.resources.clone() };
+    let after = AfterJob { name: format!("{}-report", req.name), command: req.after, resources };
+    let (tasks, dry_run) = (req.tasks.clone(), req.dry_run);
+    let job = ArrayJob {
+        name: req.name,
+        command: req.command,
+        tasks: req.tasks,
+        resources: req.resources,
+        log_dir: dir.join(SLURM_DIR),
+    };
+    let scripts = scripts(&job, &after);
+    if dry_run || tasks.is_empty() {
+        return Ok(Outcome { tasks, scripts, submitted: None });
+    }
+    let before = Submissions::read(dir)?;
+    before.check_idle(dir)?;
+    ready()?;
+    let submission = before.submit(dir, &job, &scripts)?;
+    Ok(Outcome { tasks, scripts, submitted: Some(submission) })
+}
