@@ -66,3 +66,17 @@ pub fn report_dir(dir: &Path) -> Result<(Report, Vec<PathBuf>), ReportError> {
     let spec = ReportSpec::read(dir)?;
     write_report(dir, &spec)
 }
+
+/// Rebuilds the report of an experiment or a sweep directory (a sweep: every point's and
+/// `sweep.md`) from its files; returns what the console shows.
+///
+/// # Errors
+/// As [`report_dir`] and [`sweep::sweep_report_dir`].
+pub fn rebuild(dir: &Path) -> Result<String, ReportError> {
+    if sweep::SweepSpec::read(dir)?.is_some() {
+        let (r, files) = sweep::sweep_report_dir(dir)?;
+        return Ok(sweep::sweep_console(&r, &files));
+    }
+    let (r, files) = report_dir(dir)?;
+    Ok(console_summary(&r, &files))
+}

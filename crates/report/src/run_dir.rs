@@ -142,6 +142,13 @@ pub struct Invocation {
 pub const INVOCATION_FILE: &str = "invocation.json";
 
 impl Invocation {
+    /// The flags that repeat it: `--seeds N`, `--steps S`, as given.
+    pub fn flags(&self) -> Vec<String> {
+        let seeds = self.seeds.map(|n| ["--seeds".to_string(), n.to_string()]);
+        let steps = self.steps.map(|n| ["--steps".to_string(), n.to_string()]);
+        seeds.into_iter().chain(steps).flatten().collect()
+    }
+
     /// Reads `<dir>/invocation.json` (`None` if the study has none yet).
     ///
     /// # Errors

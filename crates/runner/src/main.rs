@@ -171,12 +171,11 @@ fn resume_command(
     jobs: usize,
 ) -> String {
     let mut c = format!("artpilot run {}", config.display());
-    let flags = [
-        out.map(|o| format!(" --out {}", o.display())),
-        inv.seeds.map(|s| format!(" --seeds {s}")),
-        inv.steps.map(|s| format!(" --steps {s}")),
-    ];
-    c.extend(flags.into_iter().flatten());
+    let out = out.map(|o| ["--out".to_string(), o.display().to_string()]).into_iter().flatten();
+    for f in out.chain(inv.flags()) {
+        c.push(' ');
+        c.push_str(&f);
+    }
     c + &format!(" --jobs {jobs} --resume")
 }
 
@@ -278,13 +277,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 anyhow::bail!("--{} {}: {}", e.field.replace('_', "-"), e.value, e.reason);
             }
             let base = study.experiments[0].experiment().slurm.clone().unwrap_or_default();
-            let mut task_flags = Vec::new();
-            if let Some(n) = args.seeds {
-                task_flags.extend(["--seeds".to_string(), n.to_string()]);
-            }
-            if let Some(n) = args.steps {
-                task_flags.extend(["--steps".to_string(), n.to_string()]);
-            }
+            let task_flags = Invocation { seeds: args.seeds, steps: args.steps }.flags();
             let resources = base.overridden_by(&flags);
             let o = runner::cluster::submit(&study, &args.config, &task_flags, resources, dry_run)?;
             if dry_run {
@@ -388,13 +381,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                     runner::spec::write_spec_from_config(&dir, &c, &Registry::default())?.display()
                 );
             }
-            if report::sweep::SweepSpec::read(&dir)?.is_some() {
-                let (r, files) = report::sweep::sweep_report_dir(&dir)?;
-                outln!("{}", report::sweep::sweep_console(&r, &files));
-                return Ok(ExitCode::SUCCESS);
-            }
-            let (r, files) = report::report_dir(&dir)?;
-            outln!("{}", report::console_summary(&r, &files));
+            outln!("{}", report::rebuild(&dir)?);
             Ok(ExitCode::SUCCESS)
         }
         Command::Eval { run_dir, layout, episodes, model } => {
