@@ -224,7 +224,8 @@ pub fn schedule(exps: &[&ValidExperiment], points: bool) -> Vec<(String, usize, 
 }
 
 /// Runs every (point × arm × seed) of a study (one experiment, or a sweep's points) on one pool of
-/// `opts.jobs` threads; `dir` is the study's directory (for messages and the outcome).
+/// `opts.jobs` threads; `dir` is the study's directory (for messages and the outcome). Runs are
+/// labelled `POINT/ARM/seed-K` when the experiments are a sweep's points (directories inside `dir`).
 ///
 /// # Errors
 /// An unfinished run without `opts.resume`; the first run error (after every other run has
@@ -236,7 +237,7 @@ pub fn run_experiments(
 ) -> Result<ExperimentOutcome, RunnerError> {
     let dir = dir.to_path_buf();
     exps.iter().try_for_each(|v| prepare(v))?;
-    let all = schedule(exps, exps.len() > 1);
+    let all = schedule(exps, exps.iter().any(|v| v.experiment().dir() != dir));
     if !opts.resume {
         let unfinished: Vec<String> = all
             .iter()

@@ -198,3 +198,22 @@ fn one_run_schedules_every_point_and_resume_crosses_points() {
     std::fs::remove_dir_all(&a).unwrap();
     std::fs::remove_dir_all(&b).unwrap();
 }
+
+#[test]
+fn a_single_point_sweep_labels_its_runs_with_the_point() {
+    let d = tmp("one-point");
+    let config = sweep_config(&d, "[sweep.grid]\n\"agent.warmup_steps\" = [200]\n");
+    let out = bin()
+        .arg("run")
+        .arg(&config)
+        .args(["--seeds", "1", "--steps", "1000", "--jobs", "2", "--out"])
+        .arg(d.join("out"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{out:?}");
+    // stderr is not a terminal here, so each finished run is one plain line.
+    let err = String::from_utf8(out.stderr).unwrap();
+    for arm in ARMS {
+        assert!(err.contains(&format!("finished warmup_steps-200/{arm}/seed-0: 1000 steps")), "{err}");
+    }
+}
