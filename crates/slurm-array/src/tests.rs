@@ -193,3 +193,39 @@ fn submissions_round_trip_and_a_missing_record_is_empty() {
     assert_eq!(s.array_ids(), ["7"]);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_dry_run_or_no_tasks_submits_nothing_and_writes_nothing() {
+    use crate::SlurmError;
+    use crate::submission::{Request, submit};
+    let dir = std::env::temp_dir().join(format!("slurm-array-dry-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let req = Request {
+        name: "artpilot-x".into(),
+        command: vec!["/bin/artpilot".into(), "run".into(), "/x.toml".into(), "--only".into()],
+        tasks: vec!["DDPG/seed-0".into(), "DDPG/seed-1".into()],
+        after: vec!["/bin/artpilot".into(), "report".into(), "/out/x".into()],
+        resources: SlurmConfig { cpus_per_task: Some(4), ..Default::default() },
+        dry_run: true,
+    };
+    let not_ready = || -> Result<(), SlurmError> { panic!("nothing is prepared for a dry run") };
+    let o = submit(&dir, req.clone(), not_ready).unwrap();
+    assert_eq!((o.tasks.len(), o.submitted), (2, None));
+    let names: Vec<PathBuf> = o.scripts.iter().map(|(p, _)| p.clone()).collect();
+    assert_eq!(names, [dir.join("slurm/array-0.sbatch"), dir.join("slurm/report.sbatch")]);
+    let (array, report) = (&o.scripts[0].1, &o.scripts[1].1);
+    assert!(
+        array.contains("#SBATCH --array=0-1\n") && array.contains("#SBATCH --cpus-per-task=4\n"),
+        "{array}"
+    );
+    // The report job runs on one CPU, after the array, under the array's name.
+    assert!(report.contains("#SBATCH --job-name=artpilot-x-report\n"), "{report}");
+    assert!(
+        report.contains("#SBATCH --cpus-per-task=1\n") && report.contains("exec /bin/artpilot report /out/x"),
+        "{report}"
+    );
+    let none = Request { tasks: Vec::new(), dry_run: false, ..req };
+    assert_eq!(submit(&dir, none, not_ready).unwrap().submitted, None);
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0, "nothing written");
+}
