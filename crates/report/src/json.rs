@@ -32,18 +32,25 @@ pub fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T, ReportError> {
     parse_json(path, &text)
 }
 
-/// Writes `v` to `path` as pretty JSON with a final newline, atomically.
+/// `v` as pretty JSON, without a final newline (`path` names it in the error).
 ///
 /// # Errors
-/// I/O, or a value that does not serialise.
-pub fn write_json<T: Serialize + ?Sized>(path: &Path, v: &T) -> Result<(), ReportError> {
-    let mut text = serde_json::to_string_pretty(v).map_err(|e| ReportError::Json {
+/// A value that does not serialise.
+pub fn pretty<T: Serialize + ?Sized>(path: &Path, v: &T) -> Result<String, ReportError> {
+    serde_json::to_string_pretty(v).map_err(|e| ReportError::Json {
         path: path.to_path_buf(),
         line: 0,
         column: 0,
         field: String::new(),
         message: e.to_string(),
-    })?;
-    text.push('\n');
+    })
+}
+
+/// Writes `v` to `path` as pretty JSON with a final newline, atomically.
+///
+/// # Errors
+/// I/O, or a value that does not serialise.
+pub fn write_json<T: Serialize + ?Sized>(path: &Path, v: &T) -> Result<(), ReportError> {
+    let text = pretty(path, v)? + "\n";
     rl_core::io::write_atomic(path, text.as_bytes()).map_err(|e| ReportError::io(path, e))
 }

@@ -37,13 +37,8 @@ pub fn write_report(dir: &Path, spec: &ReportSpec) -> Result<(Report, Vec<PathBu
     let md = dir.join("report.md");
     rl_core::io::write_atomic(&md, markdown(&r, spec).as_bytes()).map_err(|e| ReportError::io(&md, e))?;
     let js = dir.join("summary.json");
-    let text = serde_json::to_string_pretty(&r).map_err(|e| ReportError::Json {
-        path: js.clone(),
-        line: 0,
-        column: 0,
-        field: String::new(),
-        message: e.to_string(),
-    })?;
+    // No final newline: the committed summary.json files have none.
+    let text = json::pretty(&js, &r)?;
     rl_core::io::write_atomic(&js, text.as_bytes()).map_err(|e| ReportError::io(&js, e))?;
     let mut out = vec![md, js];
     out.extend(figures::write_figures(dir, &r)?);

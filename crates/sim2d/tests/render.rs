@@ -20,7 +20,8 @@ fn the_extension_picks_the_format_and_a_bad_path_is_refused_first() {
     let env = cfg.training_env(rl_core::rng::stream(0, "test"));
     let traj = [(300.0, 300.0), (310.0, 305.0)];
     let scene = Scene::of(&env, &traj, "two points".into());
-    assert_eq!((scene.car, scene.sensor_range), (Some(env.pose()), cfg.physics().sensor_range()));
+    // The car where the environment has it, its rays at the paper's 60 px sensor range.
+    assert_eq!((scene.car, scene.sensor_range), (Some(env.pose()), 60.0));
     for name in ["a.svg", "a.png"] {
         render_file(&dir.join(name), std::slice::from_ref(&scene), 1).unwrap();
     }
