@@ -2,30 +2,46 @@
 # install-torcs.sh PREFIX [SOURCE_DIR]
 #
 # Builds and installs TORCS 1.3.7 with the SCR patch (the fmirus/torcs-1.3.7
-# repository) into PREFIX, for console-mode runs (`PREFIX/bin/torcs -r race.xml`)
-# driven by an SCR UDP client (scr_server robot, port 3001 + car index).
+# repository) and artpilot's own edits (scripts/torcs-patches/*.edit) into
+# PREFIX, for console-mode runs (`PREFIX/bin/torcs -r race.xml`) driven by an
+# SCR UDP client (scr_server robot, port 3001 + car index).
 #
 #   PREFIX      install prefix, e.g. /opt/torcs (created if absent)
-#   SOURCE_DIR  used when the public repository cannot be cloned (no network):
-#               either a work tree of that repository or a bare git directory
-#               of it (detected automatically).
+#   SOURCE_DIR  a work tree or a bare git directory of that repository (detected
+#               automatically). Given, it is used and nothing is cloned (offline
+#               installs); without it the public repository is cloned.
+#
+# What it costs (measured on a 2-core VM): about 30 Debian packages (the build
+# dependencies and torcs-data; apt may upgrade some installed system packages
+# on the way), about 350 MB downloaded (packages, and the clone without
+# SOURCE_DIR), and 3-5 minutes: ~55 s of packages, then configure, a serial make
+# and the install. An upgrade of an older install (below) takes about 1 minute.
 #
 # Environment:
 #   TORCS_BUILD_DIR  scratch build directory (default /tmp/torcs-build)
-#   TORCS_FORCE=1    rebuild and reinstall even if PREFIX already holds an
-#                    install made by this script
+#   TORCS_FORCE=1    rebuild and reinstall from a fresh tree even if PREFIX is up
+#                    to date
 #   TORCS_SKIP_APT=1 do not install the Debian build dependencies
 #
 # Steps: apt-get install build deps (+ torcs-data, see below) -> get source ->
-# fill in missing data blobs -> put the plain SCR server in place ->
-# CFLAGS/CPPFLAGS/CXXFLAGS=-fPIC ./configure --prefix=PREFIX -> make (serial:
-# parallel make fails in this tree) -> make install -> make datainstall ->
+# fill in missing data blobs -> apply the edits of scripts/torcs-patches/ ->
+# put the plain SCR server in place -> CFLAGS/CPPFLAGS/CXXFLAGS=-fPIC
+# ./configure --prefix=PREFIX -> make (serial: parallel make fails in this tree)
+# -> make install -> make datainstall -> the edits of the installed wrapper ->
 # check the result. Logs go to $TORCS_BUILD_DIR/logs/.
 #
-# Idempotent-ish: a finished install leaves PREFIX/.torcs-scr-installed; a rerun
-# then only re-checks it (TORCS_FORCE=1 redoes everything). An interrupted run
-# resumes: the extracted and configured tree in TORCS_BUILD_DIR is reused and
-# make continues incrementally.
+# The edits (each file's header says what it changes and why): in-process
+# restarts on `meta 1` in console mode (10, 20), no start countdown in console
+# mode (30), and a wrapper that execs torcs-bin so that a crash is reported as
+# one (40). scripts/torcs-patches/apply.py applies them and checks that each one
+# applied.
+#
+# Reruns: a finished install leaves PREFIX/.torcs-scr-installed, which records
+# the edits it has (`patch NAME HASH`). A rerun on an install that has them all
+# only re-checks it. A rerun on an older install (one without some edits)
+# applies the missing ones to the build tree in TORCS_BUILD_DIR and rebuilds
+# incrementally; it never clones when that tree is there or SOURCE_DIR is given.
+# An interrupted run resumes the same way.
 set -euo pipefail
 
 REPO_URL="https://github.com/fmirus/torcs-1.3.7.git"
@@ -39,6 +55,9 @@ usage() { echo "usage: $0 PREFIX [SOURCE_DIR]" >&2; exit 2; }
 [ -n "$1" ] || usage
 
 START=$(date +%s)
+PATCH_DIR=$(cd "$(dirname "$0")/torcs-patches" && pwd) || die "scripts/torcs-patches/ not found beside $0"
+EDITS=("$PATCH_DIR"/*.edit)
+[ -e "${EDITS[0]}" ] || die "no edit files in $PATCH_DIR"
 SOURCE_DIR=""
 if [ $# -eq 2 ]; then
     [ -d "$2" ] || die "SOURCE_DIR $2 is not a directory"
@@ -72,12 +91,28 @@ check_install() {
     return $ok
 }
 
+# One `patch NAME HASH` line per edit file: what a stamp records and what this script installs.
+wanted_patches() {
+    local f
+    for f in "${EDITS[@]}"; do
+        printf 'patch %s %s\n' "$(basename "$f" .edit)" "$(sha256sum "$f" | cut -c1-12)"
+    done
+}
+
 if [ -e "$STAMP" ] && [ "${TORCS_FORCE:-0}" != 1 ]; then
-    log "PREFIX already holds an install made by this script ($(head -1 "$STAMP")); checking it (TORCS_FORCE=1 to redo)"
-    check_install || die "existing install in $PREFIX is incomplete; rerun with TORCS_FORCE=1"
-    log "nothing to do"
-    exit 0
+    missing=$(wanted_patches | grep -vxF -f <(grep '^patch ' "$STAMP" || true) || true)
+    if [ -z "$missing" ]; then
+        log "PREFIX already holds an install made by this script ($(head -1 "$STAMP")) with every edit; checking it (TORCS_FORCE=1 to redo)"
+        check_install || die "existing install in $PREFIX is incomplete; rerun with TORCS_FORCE=1"
+        log "nothing to do"
+        exit 0
+    fi
+    log "PREFIX holds an older install ($(head -1 "$STAMP")); it lacks:"
+    printf '%s\n' "$missing" | sed 's/^/[install-torcs]     /'
+    log "applying them to the build tree and rebuilding incrementally"
+    UPGRADE=1
 fi
+UPGRADE=${UPGRADE:-0}
 
 # ---------------------------------------------------------------- 1. build deps
 # From the repository README (Ubuntu 20.04 list) plus what configure.in really
@@ -87,7 +122,7 @@ DEPS="build-essential pkg-config git ca-certificates \
 libglib2.0-dev libgl1-mesa-dev libglu1-mesa-dev freeglut3-dev libplib-dev \
 libopenal-dev libalut-dev libvorbis-dev libxi-dev libxmu-dev libxrender-dev \
 libxrandr-dev libxxf86vm-dev libxext-dev libx11-dev libsm-dev libice-dev \
-libxt-dev libpng-dev zlib1g-dev torcs-data"
+libxt-dev libpng-dev zlib1g-dev torcs-data python3"
 if [ "${TORCS_SKIP_APT:-0}" = 1 ]; then
     log "skipping apt-get (TORCS_SKIP_APT=1)"
 else
@@ -111,7 +146,7 @@ else
         log "build dependencies already installed"
     fi
 fi
-for t in gcc g++ make git; do command -v $t >/dev/null || die "$t not found"; done
+for t in gcc g++ make git python3 sha256sum; do command -v $t >/dev/null || die "$t not found"; done
 
 # ---------------------------------------------------------------- 2. source
 mkdir -p "$BUILD_ROOT" "$LOGS"
@@ -173,34 +208,45 @@ extract_bare() {  # $1 = bare git dir; extracts HEAD into $SRC, skipping absent 
     mv "$SRC.tmp" "$SRC"
 }
 
-if [ -e "$SRC/.stamp-extracted" ]; then
-    log "source already extracted in $SRC (reusing)"
-else
+from_source_dir() {
+    # A bare git directory has HEAD/objects/refs at its top (it may lack a
+    # config file, so `rev-parse --is-bare-repository` is not reliable).
+    if [ -f "$SOURCE_DIR/HEAD" ] && [ -d "$SOURCE_DIR/objects" ] && [ -d "$SOURCE_DIR/refs" ] &&
+       git --git-dir="$SOURCE_DIR" rev-parse --verify -q HEAD >/dev/null 2>&1; then
+        extract_bare "$SOURCE_DIR"
+    elif [ -f "$SOURCE_DIR/configure" ] && [ -d "$SOURCE_DIR/src/drivers" ]; then
+        log "source: work tree $SOURCE_DIR"
+        rm -rf "$SRC.tmp"; mkdir -p "$SRC.tmp"
+        tar -C "$SOURCE_DIR" --exclude=.git -cf - . | tar -C "$SRC.tmp" -xf - || die "copying $SOURCE_DIR failed"
+        mv "$SRC.tmp" "$SRC"
+    else
+        die "SOURCE_DIR $SOURCE_DIR is neither a bare git directory nor a TORCS work tree (no configure/src/drivers)"
+    fi
+}
+
+get_source() {
     rm -rf "$SRC"
     : > "$GAPS_FILE"
-    log "trying: git clone --depth 1 $REPO_URL"
-    if GIT_TERMINAL_PROMPT=0 timeout 600 git clone -q --depth 1 "$REPO_URL" "$SRC" > "$LOGS/clone.log" 2>&1; then
-        log "source: cloned from $REPO_URL"
+    if [ -n "$SOURCE_DIR" ]; then
+        from_source_dir
     else
-        rm -rf "$SRC"
-        log "clone failed ($(tail -1 "$LOGS/clone.log")); falling back to SOURCE_DIR"
-        [ -n "$SOURCE_DIR" ] || die "cannot clone $REPO_URL and no SOURCE_DIR given"
-        # A bare git directory has HEAD/objects/refs at its top (it may lack a
-        # config file, so `rev-parse --is-bare-repository` is not reliable).
-        if [ -f "$SOURCE_DIR/HEAD" ] && [ -d "$SOURCE_DIR/objects" ] && [ -d "$SOURCE_DIR/refs" ] &&
-           git --git-dir="$SOURCE_DIR" rev-parse --verify -q HEAD >/dev/null 2>&1; then
-            extract_bare "$SOURCE_DIR"
-        elif [ -f "$SOURCE_DIR/configure" ] && [ -d "$SOURCE_DIR/src/drivers" ]; then
-            log "source: work tree $SOURCE_DIR"
-            mkdir -p "$SRC.tmp"
-            tar -C "$SOURCE_DIR" --exclude=.git -cf - . | tar -C "$SRC.tmp" -xf - || die "copying $SOURCE_DIR failed"
-            mv "$SRC.tmp" "$SRC"
+        log "trying: git clone --depth 1 $REPO_URL"
+        if GIT_TERMINAL_PROMPT=0 timeout 600 git clone -q --depth 1 "$REPO_URL" "$SRC" > "$LOGS/clone.log" 2>&1; then
+            log "source: cloned from $REPO_URL"
         else
-            die "SOURCE_DIR $SOURCE_DIR is neither a bare git directory nor a TORCS work tree (no configure/src/drivers)"
+            rm -rf "$SRC"
+            die "cannot clone $REPO_URL ($(tail -1 "$LOGS/clone.log")): give SOURCE_DIR, a copy of that repository"
         fi
     fi
     [ -f "$SRC/configure" ] && [ -d "$SRC/scr_server" ] || die "$SRC does not look like the SCR-patched TORCS 1.3.7 tree"
     touch "$SRC/.stamp-extracted"
+}
+
+if [ -e "$SRC/.stamp-extracted" ]; then
+    log "source already extracted in $SRC (reusing)"
+else
+    [ "$UPGRADE" = 1 ] && log "the build tree $SRC is gone: extracting the source again (a full rebuild)"
+    get_source
 fi
 
 # ---------------------------------------------------------------- 3. data gaps
@@ -226,6 +272,24 @@ for p in $(printf '%s\n' $KNOWN_GAPS | cat - "$GAPS_FILE" | sort -u); do
     filled=$((filled + 1))
 done
 log "data gaps handled: $filled"
+
+# ---------------------------------------------------------------- 3b. artpilot's edits
+# Applied to the source tree before the build (an edit already there is left as it is). A tree
+# that holds an older version of an edit is extracted again, since an edit cannot be undone.
+log "applying scripts/torcs-patches/ to the source tree"
+if ! python3 "$PATCH_DIR/apply.py" source "$SRC" "${EDITS[@]}" > "$LOGS/edits.log" 2>&1; then
+    cat "$LOGS/edits.log" >&2
+    if grep -q "another version" "$LOGS/edits.log"; then
+        log "the build tree holds an older version of an edit: extracting the source again"
+        [ -n "$SOURCE_DIR" ] || [ ! -e "$STAMP" ] || log "(no SOURCE_DIR given: this clones the repository)"
+        get_source
+        python3 "$PATCH_DIR/apply.py" source "$SRC" "${EDITS[@]}" > "$LOGS/edits.log" 2>&1 \
+            || { cat "$LOGS/edits.log" >&2; die "the edits do not apply to $SRC"; }
+    else
+        die "the edits do not apply to $SRC (see above)"
+    fi
+fi
+sed 's/^/[install-torcs]   /' "$LOGS/edits.log"
 
 # ---------------------------------------------------------------- 4. SCR server
 # The SCR patch is installed by copying its scr_server directory into
@@ -262,15 +326,33 @@ fi
 run_logged make make -j1
 [ -x src/linux/torcs-bin ] || die "make finished but src/linux/torcs-bin was not built"
 run_logged make-install make -j1 install
-run_logged make-datainstall make -j1 datainstall
+if [ "$UPGRADE" = 1 ] && [ -e "$PREFIX/share/games/torcs/tracks/road/alpine-1/alpine-1.xml" ]; then
+    log "data already installed (upgrade): skipping make datainstall"
+else
+    run_logged make-datainstall make -j1 datainstall
+fi
+# `make install` writes the wrapper anew: its edits are applied after it, every time.
+python3 "$PATCH_DIR/apply.py" prefix "$PREFIX" "${EDITS[@]}" > "$LOGS/edits-prefix.log" 2>&1 \
+    || { cat "$LOGS/edits-prefix.log" >&2; die "the edits of the installed wrapper do not apply"; }
+sed 's/^/[install-torcs]   /' "$LOGS/edits-prefix.log"
 
 # ---------------------------------------------------------------- 6. check
 log "checking the install"
 check_install || die "install in $PREFIX is incomplete"
+python3 "$PATCH_DIR/apply.py" --check source "$SRC" "${EDITS[@]}" > /dev/null || die "an edit is missing from $SRC"
+python3 "$PATCH_DIR/apply.py" --check prefix "$PREFIX" "${EDITS[@]}" > /dev/null || die "an edit is missing from $PREFIX"
+# Each edited source was rebuilt and installed: the installed module is newer than its source.
+for pair in "lib/torcs/drivers/scr_server/scr_server.so:src/drivers/scr_server/scr_server.cpp" \
+            "lib/torcs/lib/libraceengine.so:src/libs/raceengineclient/racemain.cpp"; do
+    [ "$PREFIX/${pair%%:*}" -nt "$SRC/${pair#*:}" ] || die "$PREFIX/${pair%%:*} is older than its edited source ${pair#*:}"
+done
 END=$(date +%s)
 {
     echo "installed $(date -u +%Y-%m-%dT%H:%M:%SZ) from $SRC in $((END - START)) s"
+    echo "source: ${SOURCE_DIR:-$REPO_URL}"
+    wanted_patches
     [ -z "$placeholders" ] || echo "placeholders:$placeholders"
-} > "$STAMP"
+} > "$STAMP.tmp"
+mv "$STAMP.tmp" "$STAMP"
 log "done in $((END - START)) s: run e.g. $PREFIX/bin/torcs -r /absolute/path/race.xml"
 [ -z "$placeholders" ] || log "note: empty placeholders were installed for:$placeholders"

@@ -4,6 +4,7 @@ mod action;
 mod client;
 mod config;
 mod env;
+pub mod install;
 pub mod episode;
 mod error;
 pub mod experiment;
@@ -19,6 +20,7 @@ pub use action::{Action, DEFAULT_ANGLES, format_action, format_init, parse_actio
 pub use client::{Identify, IdentifyStep, SLOW_RESEND, ScrClient};
 pub use config::{LaunchConfig, Reset, TorcsConfig, ValidTorcsConfig};
 pub use env::TorcsEnv;
+pub use install::{Install, InstallProblem};
 pub use episode::{EpisodeEnd, EpisodeTracker, Outcome};
 pub use error::{ParamsError, ParseError, TorcsError};
 pub use output::{LOG_MAX_BYTES, ServerOutput, TAIL_LINES};

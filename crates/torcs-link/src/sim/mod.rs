@@ -33,7 +33,9 @@ pub enum SimMode {
     Timed,
 }
 
-/// What the simulator does on `meta 1`.
+/// What the simulator does on `meta 1`. With `restart` it follows the handshake of a patched TORCS
+/// (scripts/torcs-patches/): `***restart***` on the same socket, then the next SCR(init) starts a
+/// new race; datagrams other than SCR(init) are skipped until then.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum OnMeta {
@@ -142,6 +144,8 @@ pub struct SimStats {
     pub bad_datagrams: u64,
     /// `meta 1` requests.
     pub restarts: u64,
+    /// SCR(init) datagrams of the racing client that arrived in place of an action (answered again).
+    pub resent_inits: u64,
 }
 
 /// Shared control of a running simulator: the stop flag, the race counter (which, with the
@@ -367,7 +371,15 @@ pub fn serve(cfg: &SimConfig, socket: &UdpSocket, control: &SimControl) -> Resul
                     Some((n, from)) => {
                         let d = &buf[..n];
                         if let Ok(a) = parse_init(d, &cfg.client_id) {
-                            // Re-identification mid-race: a new race for the (new) client.
+                            if Some(from) == peer {
+                                // A resent SCR(init) of the racing client, in place of an action:
+                                // answered again, and the action is still awaited (as the patched
+                                // scr_server does; the client skips the duplicate reply).
+                                stats.resent_inits += 1;
+                                send(socket, IDENTIFIED, from)?;
+                                continue;
+                            }
+                            // Identification by another client mid-race: a new race for it.
                             angles = a;
                             peer = Some(from);
                             send(socket, IDENTIFIED, from)?;
