@@ -313,6 +313,43 @@ fn check_says_what_keeps_a_valid_config_from_running_here() {
 }
 
 #[test]
+fn check_runnable_names_a_race_file_whose_track_is_not_installed() {
+    // A fake TORCS prefix: an executable bin/torcs and only the track road/alpine-1 (TORCS given a
+    // race on a track it lacks segfaults, so `check --runnable` must catch it).
+    let p = torcs_real_copy("track", None);
+    let prefix = p.parent().unwrap().join("prefix");
+    std::fs::create_dir_all(prefix.join("bin")).unwrap();
+    std::fs::write(prefix.join("bin/torcs"), "#!/bin/sh\nexit 1\n").unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(prefix.join("bin/torcs"), std::fs::Permissions::from_mode(0o755)).unwrap();
+    let tracks = prefix.join("share/games/torcs/tracks/road");
+    std::fs::create_dir_all(tracks.join("alpine-1")).unwrap();
+    std::fs::write(tracks.join("alpine-1/alpine-1.xml"), "<params/>").unwrap();
+    let check =
+        || bin().args(["check", "--runnable"]).arg(&p).env("ARTPILOT_TORCS", &prefix).output().unwrap();
+    let out = check();
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    // The test launch's race file (args[1]), its track and the file TORCS would load.
+    let race = p.parent().unwrap().join("torcs/race-ruudskogen.xml");
+    let want = format!(
+        "env.torcs.test.launch.args[1] = \"{}\": its track \"ruudskogen\" (category \"road\") is not installed \
+         under the TORCS prefix {}: no {}",
+        race.display(),
+        prefix.display(),
+        tracks.join("ruudskogen/ruudskogen.xml").display()
+    );
+    assert!(stdout.contains(&want), "{stdout}");
+    assert!(!stdout.contains("alpine-1\""), "alpine-1 is installed: {stdout}");
+    // With ruudskogen installed too, the config can run here.
+    std::fs::create_dir_all(tracks.join("ruudskogen")).unwrap();
+    std::fs::write(tracks.join("ruudskogen/ruudskogen.xml"), "<params/>").unwrap();
+    let out = check();
+    assert_eq!(out.status.code(), Some(0), "{out:?}");
+    assert!(!String::from_utf8(out.stdout).unwrap().contains("not runnable"));
+}
+
+#[test]
 fn flag_errors_name_the_flag() {
     for (flag, value, words) in [
         ("--steps", "0", "--steps 0: must be at least 1"),

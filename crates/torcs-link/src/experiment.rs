@@ -69,16 +69,19 @@ impl TorcsSection {
     }
 
     /// Why the section cannot run on this machine, with launch paths resolved against `base`
-    /// (empty: it can, as far as programs and files go).
+    /// (empty: it can, as far as programs, files and the race files' tracks go).
     pub fn not_runnable(&self, base: &Path) -> Vec<NotRunnable> {
         let resolved = match self.resolved(base) {
             Ok(r) => r,
             Err(e) => return vec![e],
         };
+        let prefix = launch::prefix(self.prefix.as_deref());
         let mut out = Vec::new();
         for (name, cfg) in [("train", Some(&resolved.train)), ("test", resolved.test.as_ref())] {
             if let Some(l) = cfg.and_then(|c| c.launch.as_ref()) {
-                out.extend(launch::runnable(l, &format!("env.torcs.{name}.launch")));
+                let key = format!("env.torcs.{name}.launch");
+                out.extend(launch::runnable(l, &key));
+                out.extend(launch::track_not_installed(l, prefix.as_deref(), &key));
             }
         }
         out

@@ -133,6 +133,28 @@ pub fn runnable(l: &LaunchConfig, key: &str) -> Vec<NotRunnable> {
     out
 }
 
+/// Why the race file of `l` (already resolved; the argument after `-r`) cannot run here: its track
+/// (section `Tracks/1`) is not installed under `prefix`, or the file is not a race file. `None`
+/// without a race argument, when the race file is missing ([`runnable`] names that), or when no
+/// prefix is known (the track could be anywhere).
+pub fn track_not_installed(l: &LaunchConfig, prefix: Option<&str>, key: &str) -> Option<NotRunnable> {
+    let i = race_arg(&l.args)?;
+    let race = Path::new(&l.args[i]);
+    let prefix = prefix?;
+    if !race.is_file() {
+        return None;
+    }
+    let reason = match crate::check_track(race, Path::new(prefix)) {
+        Ok(_) => return None,
+        Err(crate::RaceFileError::TrackNotFound { name, category, path, .. }) => format!(
+            "its track {name:?} (category {category:?}) is not installed under the TORCS prefix {prefix}: \
+             no {path}"
+        ),
+        Err(e) => e.to_string(),
+    };
+    Some(NotRunnable { key: format!("{key}.args[{i}]"), value: l.args[i].clone(), reason })
+}
+
 /// scr_server car k listens on this port + k (k = 0–9).
 pub const SCR_BASE_PORT: u16 = 3001;
 

@@ -26,7 +26,8 @@ pub use error::{ParamsError, ParseError, TorcsError};
 pub use output::{LOG_MAX_BYTES, ServerOutput, TAIL_LINES};
 pub use process::{ServerProcess, group_alive, port_is_free, wait_port_free};
 pub use race::{
-    RaceFileError, SCR_BASE_PORT, SCR_MAX_INDEX, race_file_for_index, scr_port, write_race_file_for_index,
+    RaceFileError, RaceTrack, SCR_BASE_PORT, SCR_MAX_INDEX, check_track, race_file_for_index, race_track,
+    scr_port, write_race_file_for_index,
 };
 pub use sensors::{
     FOCUS_SENSORS, IDENTIFIED, OPPONENT_SENSORS, RESTART, SHUTDOWN, Sensors, ServerMessage, TRACK_SENSORS,

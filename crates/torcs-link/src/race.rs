@@ -1,7 +1,8 @@
 //! Race files for parallel servers: the `scr_server` robot of index k listens on UDP 3001 + k, so
-//! job k of a run gets its own server by rewriting the driver index of the race file.
+//! job k of a run gets its own server by rewriting the driver index of the race file; and the track
+//! a race file names, which must be installed under the TORCS prefix (TORCS segfaults otherwise).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// UDP port of `scr_server` robot 0; robot k listens on `SCR_BASE_PORT + k`.
 pub const SCR_BASE_PORT: u16 = 3001;
@@ -31,6 +32,24 @@ pub enum RaceFileError {
     Drivers {
         /// `scr_server` drivers found.
         found: usize,
+    },
+    /// Section `Tracks/1` lacks the track's `name` or `category` attribute.
+    #[error("race file: section Tracks/1 has no <attstr name=\"{missing}\" val=\"…\"/>")]
+    NoTrack {
+        /// The attribute missing (`name` or `category`).
+        missing: &'static str,
+    },
+    /// The race file's track is not installed under the TORCS prefix.
+    #[error("race file {race}: track {name:?} (category {category:?}) is not installed: no {path}")]
+    TrackNotFound {
+        /// The race file.
+        race: String,
+        /// The track's name (`alpine-1`).
+        name: String,
+        /// The track's category (`road`).
+        category: String,
+        /// The file looked for ([`RaceTrack::file_under`]).
+        path: String,
     },
     /// Reading or writing a file failed.
     #[error("race file {path}: {message}")]
@@ -234,6 +253,77 @@ pub fn write_race_file_for_index(src: &Path, index: u32, dst: &Path) -> Result<(
     rl_core::io::write_atomic(dst, out.as_bytes()).map_err(|e| io(dst, e))
 }
 
+/// The track a race file races on: section `Tracks/1`'s `name` and `category` attributes
+/// (`<attstr name="name" val="alpine-1"/>`, `<attstr name="category" val="road"/>`).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RaceTrack {
+    /// The track's name, e.g. `alpine-1`.
+    pub name: String,
+    /// Its category, e.g. `road`.
+    pub category: String,
+}
+
+impl RaceTrack {
+    /// Where an install under `prefix` keeps the track:
+    /// `PREFIX/share/games/torcs/tracks/<category>/<name>/<name>.xml`.
+    pub fn file_under(&self, prefix: &Path) -> PathBuf {
+        let file = format!("{}.xml", self.name);
+        prefix.join("share/games/torcs/tracks").join(&self.category).join(&self.name).join(file)
+    }
+}
+
+/// The track of a race file ([`RaceTrack`], from section `Tracks/1`).
+///
+/// # Errors
+/// [`RaceFileError::Malformed`] for broken XML, [`RaceFileError::NoTrack`] when `Tracks/1` has no
+/// non-empty `name` or `category`.
+pub fn race_track(xml: &str) -> Result<RaceTrack, RaceFileError> {
+    let mut path: Vec<&str> = Vec::new();
+    let (mut name, mut category) = (None, None);
+    for t in &tags(xml)? {
+        match (t.name, t.closing) {
+            ("section", false) if !t.self_closing => path.push(attr(xml, t, "name").map_or("", |(v, _)| v)),
+            ("section", true) if path.pop().is_none() => {
+                return Err(RaceFileError::Malformed { detail: "unbalanced </section>", offset: t.start });
+            }
+            ("attstr", false) if path == ["Tracks", "1"] => {
+                let val = attr(xml, t, "val").map(|(v, _)| v.to_string()).filter(|v| !v.is_empty());
+                match attr(xml, t, "name").map(|(v, _)| v) {
+                    Some("name") => name = val,
+                    Some("category") => category = val,
+                    _ => {}
+                }
+            }
+            _ => {}
+        }
+    }
+    let name = name.ok_or(RaceFileError::NoTrack { missing: "name" })?;
+    let category = category.ok_or(RaceFileError::NoTrack { missing: "category" })?;
+    Ok(RaceTrack { name, category })
+}
+
+/// Checks that the track of the race file `race` is installed under `prefix` (a TORCS given a
+/// race on a track it does not have crashes); returns the track's file.
+///
+/// # Errors
+/// [`RaceFileError::TrackNotFound`] naming the race file, the track and the path looked for;
+/// [`RaceFileError::Io`] for an unreadable race file; the errors of [`race_track`].
+pub fn check_track(race: &Path, prefix: &Path) -> Result<PathBuf, RaceFileError> {
+    let xml = std::fs::read_to_string(race)
+        .map_err(|e| RaceFileError::Io { path: race.display().to_string(), message: e.to_string() })?;
+    let track = race_track(&xml)?;
+    let file = track.file_under(prefix);
+    if file.is_file() {
+        return Ok(file);
+    }
+    Err(RaceFileError::TrackNotFound {
+        race: race.display().to_string(),
+        name: track.name,
+        category: track.category,
+        path: file.display().to_string(),
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -301,6 +391,59 @@ mod tests {
         write_race_file_for_index(&src, 5, &dst).unwrap();
         assert_eq!(std::fs::read_to_string(&dst).unwrap(), race_file_for_index(ALPINE, 5).unwrap());
         let e = write_race_file_for_index(&dir.join("missing.xml"), 5, &dst).unwrap_err();
+        assert!(matches!(&e, RaceFileError::Io { path, .. } if path.ends_with("missing.xml")), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_shipped_race_files_name_their_tracks() {
+        // By hand from the files: Tracks/1 holds name alpine-1 / ruudskogen, category road.
+        let track = |name: &str| RaceTrack { name: name.into(), category: "road".into() };
+        assert_eq!(race_track(ALPINE), Ok(track("alpine-1")));
+        assert_eq!(race_track(RUUDSKOGEN), Ok(track("ruudskogen")));
+        // scripts/install-torcs.sh's check_install looks for exactly this file.
+        assert_eq!(
+            track("alpine-1").file_under(Path::new("/opt/torcs")),
+            Path::new("/opt/torcs/share/games/torcs/tracks/road/alpine-1/alpine-1.xml")
+        );
+        // Only section Tracks/1 counts: a "name" elsewhere (Header, Races/1) is not the track.
+        let no_name = ALPINE.replace(r#"<attstr name="name" val="alpine-1"/>"#, "");
+        assert_eq!(race_track(&no_name), Err(RaceFileError::NoTrack { missing: "name" }));
+        let empty = ALPINE.replace(r#"val="road""#, r#"val="""#);
+        assert_eq!(race_track(&empty), Err(RaceFileError::NoTrack { missing: "category" }));
+        assert!(matches!(race_track(&ALPINE[..ALPINE.len() - 30]), Err(RaceFileError::Malformed { .. })));
+    }
+
+    #[test]
+    fn check_track_finds_an_installed_track_and_names_a_missing_one() {
+        let dir = std::env::temp_dir().join(format!("torcs-link-track-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let prefix = dir.join("prefix");
+        let track_dir = prefix.join("share/games/torcs/tracks/road/alpine-1");
+        std::fs::create_dir_all(&track_dir).unwrap();
+        std::fs::write(track_dir.join("alpine-1.xml"), "<params/>").unwrap();
+        let (alpine, ruudskogen) = (dir.join("race-alpine-1.xml"), dir.join("race-ruudskogen.xml"));
+        std::fs::write(&alpine, ALPINE).unwrap();
+        std::fs::write(&ruudskogen, RUUDSKOGEN).unwrap();
+        assert_eq!(check_track(&alpine, &prefix), Ok(track_dir.join("alpine-1.xml")));
+        let want = prefix.join("share/games/torcs/tracks/road/ruudskogen/ruudskogen.xml");
+        let e = check_track(&ruudskogen, &prefix).unwrap_err();
+        assert_eq!(
+            e,
+            RaceFileError::TrackNotFound {
+                race: ruudskogen.display().to_string(),
+                name: "ruudskogen".into(),
+                category: "road".into(),
+                path: want.display().to_string(),
+            }
+        );
+        let text = e.to_string();
+        assert!(text.contains("race-ruudskogen.xml") && text.contains("\"ruudskogen\""), "{text}");
+        assert!(text.ends_with(&format!("no {}", want.display())), "{text}");
+        // A directory of the track's name is not its file.
+        std::fs::create_dir_all(want).unwrap();
+        assert!(matches!(check_track(&ruudskogen, &prefix), Err(RaceFileError::TrackNotFound { .. })));
+        let e = check_track(&dir.join("missing.xml"), &prefix).unwrap_err();
         assert!(matches!(&e, RaceFileError::Io { path, .. } if path.ends_with("missing.xml")), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
