@@ -11,7 +11,9 @@
 //! `-t` defaults to 100000000 (the server waits for every answer, as the configs run it). A reset
 //! is timed from the call to `reset` until its first observation; the first reset of each mode (the
 //! initial launch) is left out of the median and of steps/s. Steps/s is steps over the wall time
-//! of the resets and the steps. Prints these lines last:
+//! of the resets and the steps. With `--memory RESTARTS` it measures torcs-bin's resident memory
+//! instead: that many meta restarts of 10-step episodes, the VmRSS printed every 250 restarts, and
+//! the growth per restart. Otherwise it prints these lines last:
 //! `reset_ms_median[meta]`, `reset_ms_median[relaunch]`, `steps_per_s[meta]`, `steps_per_s[relaunch]`.
 #![allow(clippy::print_stdout)]
 
@@ -108,6 +110,47 @@ fn run(mode: Reset, steps: u64, a: &Args) -> Result<Figures, Box<dyn std::error:
     Ok(f)
 }
 
+/// The resident set size of process `pid`, in KiB (Linux `/proc`).
+fn rss_kib(pid: u32) -> Result<u64, Box<dyn std::error::Error>> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status"))?;
+    let line = status.lines().find(|l| l.starts_with("VmRSS:")).ok_or("no VmRSS")?;
+    Ok(line.split_whitespace().nth(1).ok_or("bad VmRSS")?.parse()?)
+}
+
+/// Meta restarts of 10-step episodes; prints the server's RSS every 250 and the growth per restart.
+fn memory(restarts: u64, a: &Args) -> Result<(), Box<dyn std::error::Error>> {
+    let race = std::env::temp_dir().join(format!("torcs-memory-{}-race.xml", std::process::id()));
+    write_race_file_for_index(&a.race, a.index, &race)?;
+    let launch = Install::new(&a.prefix).wrapper_launch(&race, Some(&a.timeout_us));
+    let cfg = TorcsConfig::default().port(scr_port(a.index)).launch(Some(launch)).max_steps(10).check()?;
+    let mut env = TorcsEnv::new(cfg)?;
+    let mut first = None;
+    for k in 0..=restarts {
+        env.reset(None)?;
+        loop {
+            let step = env.step(&controller(env.last_sensors()))?;
+            if step.terminated || step.truncated {
+                break;
+            }
+        }
+        if k % 250 == 0 {
+            let pid = env.server_pid().ok_or("no server")?;
+            let rss = rss_kib(pid)?;
+            let base = *first.get_or_insert(rss);
+            println!("restarts {k:>6}  torcs-bin VmRSS {rss:>8} KiB  (+{} KiB)", rss.saturating_sub(base));
+            if k == restarts {
+                println!(
+                    "rss_growth_kib_per_restart: {:.2}  (launches {}, failures {})",
+                    rss.saturating_sub(base) as f64 / restarts as f64,
+                    env.launches(),
+                    env.server_restarts()
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
 struct Args {
     prefix: PathBuf,
     race: PathBuf,
@@ -127,6 +170,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (mut index, mut direct, mut timeout_us, mut line_buffered) =
         (8, false, "100000000".to_string(), true);
     let mut resend_ms = TorcsConfig::default().identify_resend_ms;
+    let mut memory_restarts = None;
     while let Some(a) = it.next() {
         let mut value = || it.next().ok_or_else(|| format!("{a} needs a value"));
         match a.as_str() {
@@ -138,6 +182,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "--direct" => direct = true,
             "--block-buffered" => line_buffered = false,
             "--resend-ms" => resend_ms = value()?.parse()?,
+            "--memory" => memory_restarts = Some(value()?.parse()?),
             s => {
                 return Err(format!(
                     "unknown argument {s:?} (see the header of examples/torcs_throughput.rs)"
@@ -154,6 +199,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let race = std::fs::canonicalize(&race)?;
     let a = Args { prefix, race, index, direct, timeout_us, line_buffered, resend_ms };
+    if let Some(n) = memory_restarts {
+        return memory(n, &a);
+    }
     let mut lines = Vec::new();
     for mode in [Reset::Meta, Reset::Relaunch] {
         let f = run(mode, steps, &a)?;

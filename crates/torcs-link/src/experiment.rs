@@ -84,7 +84,30 @@ impl TorcsSection {
                 out.extend(launch::track_not_installed(l, prefix.as_deref(), &key));
             }
         }
+        out.extend(self.install_not_current(prefix.as_deref()));
         out
+    }
+
+    /// A TORCS install (a launch program under `${prefix}`) that lacks the edits this crate needs
+    /// (in-process restarts, the console start: [`crate::install::REQUIRED_PATCHES`]), with the
+    /// command that brings it up to date; reported once, for the first such launch.
+    fn install_not_current(&self, prefix: Option<&str>) -> Option<NotRunnable> {
+        let prefix = prefix?;
+        let (name, l) = [("train", Some(&self.train)), ("test", self.test.as_ref())]
+            .into_iter()
+            .filter_map(|(n, c)| c.and_then(|c| c.launch.as_ref()).map(|l| (n, l)))
+            .find(|(_, l)| l.program.to_string_lossy().contains(launch::PREFIX_TOKEN))?;
+        let install = crate::Install::new(prefix);
+        // A prefix without TORCS at all is reported by the program check already.
+        if !install.prefix().join("lib/torcs/torcs-bin").exists() {
+            return None;
+        }
+        let problem = install.check().err()?;
+        Some(NotRunnable {
+            key: format!("env.torcs.{name}.launch.program"),
+            value: l.program.display().to_string(),
+            reason: install.explain(&problem),
+        })
     }
 }
 
@@ -339,5 +362,49 @@ impl Persist for Torcs {
             Inner::Own(e) => e.load_state(r),
             Inner::Shared(_) => Err(PersistError::NotResumable { what: "TorcsEnv (real server)" }),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_install_without_the_restart_edits_is_not_runnable_with_the_upgrade_command() {
+        let dir = std::env::temp_dir().join(format!("torcs-link-section-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("lib/torcs")).unwrap();
+        std::fs::write(dir.join("lib/torcs/torcs-bin"), "").unwrap();
+        let mut section: TorcsSection = toml::from_str(
+            "[train.launch]\nprogram = \"${prefix}/bin/torcs\"\nargs = [\"-r\", \"race.xml\"]\n",
+        )
+        .unwrap();
+        let prefix = dir.display().to_string();
+        // No stamp at all: named as not an install of the script.
+        let e = section.install_not_current(Some(&prefix)).unwrap();
+        assert_eq!(e.key, "env.torcs.train.launch.program");
+        assert!(e.reason.contains("not a TORCS install made by scripts/install-torcs.sh"), "{}", e.reason);
+        // A stamp of an install made before the edits (one line, no `patch` lines).
+        std::fs::write(
+            dir.join(crate::install::STAMP),
+            "installed 2026-11-30T10:00:00Z from /tmp/b in 214 s\n",
+        )
+        .unwrap();
+        let e = section.install_not_current(Some(&prefix)).unwrap();
+        assert!(
+            e.reason.contains("predates the edits 10-console-restart, 20-scr-server-restart"),
+            "{}",
+            e.reason
+        );
+        assert!(e.reason.ends_with(&format!("with: scripts/install-torcs.sh {prefix}")), "{}", e.reason);
+        // Every edit recorded: nothing to say; a launch not under ${prefix} is not checked either.
+        let patches: String =
+            crate::install::REQUIRED_PATCHES.iter().map(|p| format!("patch {p} 0123456789ab\n")).collect();
+        std::fs::write(dir.join(crate::install::STAMP), format!("installed now\n{patches}")).unwrap();
+        assert_eq!(section.install_not_current(Some(&prefix)), None);
+        std::fs::write(dir.join(crate::install::STAMP), "installed now\n").unwrap();
+        section.train.launch.as_mut().unwrap().program = "/usr/games/torcs".into();
+        assert_eq!(section.install_not_current(Some(&prefix)), None);
+        let _ = std::fs::remove_dir_all(dir);
     }
 }

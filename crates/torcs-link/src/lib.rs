@@ -4,10 +4,10 @@ mod action;
 mod client;
 mod config;
 mod env;
-pub mod install;
 pub mod episode;
 mod error;
 pub mod experiment;
+pub mod install;
 pub mod launch;
 pub mod number;
 mod output;
@@ -20,9 +20,9 @@ pub use action::{Action, DEFAULT_ANGLES, format_action, format_init, parse_actio
 pub use client::{Identify, IdentifyStep, SLOW_RESEND, ScrClient};
 pub use config::{LaunchConfig, Reset, TorcsConfig, ValidTorcsConfig};
 pub use env::TorcsEnv;
-pub use install::{Install, InstallProblem};
 pub use episode::{EpisodeEnd, EpisodeTracker, Outcome};
 pub use error::{ParamsError, ParseError, TorcsError};
+pub use install::{Install, InstallProblem};
 pub use output::{LOG_MAX_BYTES, ServerOutput, TAIL_LINES};
 pub use process::{ServerProcess, group_alive, port_is_free, wait_port_free};
 pub use race::{
