@@ -58,6 +58,14 @@ pub enum RunnerError {
     /// A result file or the report failed (the `report` crate).
     #[error(transparent)]
     Report(#[from] report::ReportError),
+    /// Runs failed, after every other run finished or stopped: the outcome of the others, and
+    /// each failed run's label and error (in schedule order).
+    #[error("{} run(s) failed{}", .0.1.len(), first_failed(&.0.1))]
+    RunsFailed(Box<(crate::ExperimentOutcome, Vec<(String, RunnerError)>)>),
+}
+
+fn first_failed(f: &[(String, RunnerError)]) -> String {
+    f.first().map_or(String::new(), |(label, e)| format!("; the first, {label}: {e}"))
 }
 
 impl RunnerError {

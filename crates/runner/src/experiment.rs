@@ -200,7 +200,7 @@ pub fn prepare(valid: &ValidExperiment) -> Result<(), RunnerError> {
 /// separately ([`crate::write_report`]) once no run is interrupted.
 ///
 /// # Errors
-/// The first run error (after every other run has finished or stopped).
+/// [`RunnerError::RunsFailed`] with every failed run (after every other run has finished or stopped).
 pub fn run_experiment(
     valid: &ValidExperiment,
     opts: &RunOptions<'_>,
@@ -228,8 +228,8 @@ pub fn schedule(exps: &[&ValidExperiment], points: bool) -> Vec<(String, usize, 
 /// labelled `POINT/ARM/seed-K` when the experiments are a sweep's points (directories inside `dir`).
 ///
 /// # Errors
-/// An unfinished run without `opts.resume`; the first run error (after every other run has
-/// finished or stopped).
+/// An unfinished run without `opts.resume`; [`RunnerError::RunsFailed`] with every failed run
+/// (after every other run has finished or stopped).
 pub fn run_experiments(
     exps: &[&ValidExperiment],
     dir: &Path,
@@ -280,22 +280,15 @@ pub fn run_experiments(
         });
         r
     });
-    let mut runs = Vec::new();
-    let mut first_err = None;
-    for ((_, _, plan), r) in all.into_iter().zip(results) {
+    let (mut runs, mut failed) = (Vec::new(), Vec::new());
+    for ((label, _, plan), r) in all.into_iter().zip(results) {
         match r {
             Some(Ok(st)) => runs.push((plan, st)),
-            Some(Err(e)) => {
-                if first_err.is_none() {
-                    first_err = Some(e);
-                }
-            }
+            Some(Err(e)) => failed.push((label, e)),
             // Not started because of a stop request.
             None => runs.push((plan, RunStatus::NotStarted)),
         }
     }
-    if let Some(e) = first_err {
-        return Err(e);
-    }
-    Ok(ExperimentOutcome { dir, runs })
+    let outcome = ExperimentOutcome { dir, runs };
+    if failed.is_empty() { Ok(outcome) } else { Err(RunnerError::RunsFailed(Box::new((outcome, failed)))) }
 }

@@ -354,15 +354,26 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             inv.write(&study.dir)?;
             let started = std::time::Instant::now();
             let opts = RunOptions { jobs, resume, stop: &STOP, stop_at: stop_at_step, progress: !quiet };
-            let outcome = study.run(&opts)?;
+            let (outcome, failed) = match study.run(&opts) {
+                Err(runner::RunnerError::RunsFailed(f)) => *f,
+                r => (r?, Vec::new()),
+            };
             outln!(
-                "runs: {} trained, {} skipped (already finished), {} interrupted, {} not started in {:.1} s",
+                "runs: {} trained, {} skipped (already finished), {} interrupted, {} not started, {} failed in {:.1} s",
                 outcome.count(RunStatus::Finished),
                 outcome.count(RunStatus::Skipped),
                 outcome.count(RunStatus::Interrupted),
                 outcome.count(RunStatus::NotStarted),
+                failed.len(),
                 started.elapsed().as_secs_f64()
             );
+            for (label, e) in &failed {
+                eprintln!("failed {label}: {}", e.to_string().lines().next().unwrap_or_default());
+            }
+            if !failed.is_empty() {
+                let (n, dir) = (failed.len(), outcome.dir.display());
+                anyhow::bail!("{n} run(s) failed (above; every run's state: artpilot status {dir})");
+            }
             if outcome.interrupted() {
                 outln!(
                     "interrupted: checkpoints written under {}; continue with: {}",

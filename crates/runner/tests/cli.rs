@@ -255,6 +255,34 @@ fn sigterm_leaves_checkpoints_and_resume_matches() {
     std::fs::remove_dir_all(&b).unwrap();
 }
 
+#[test]
+fn every_failed_run_is_counted_and_named_with_its_error() {
+    // quick-2d with 2 seeds: 3 arms × 2 seeds = 6 runs. A file where the DDPG arm's folder would go
+    // makes both DDPG runs fail at start (their directories cannot be made); the 4 others train.
+    let out = tmp("failed");
+    std::fs::create_dir_all(out.join("quick-2d")).unwrap();
+    std::fs::write(out.join("quick-2d/DDPG"), "not a folder").unwrap();
+    let r = run(&["--seeds", "2", "--steps", "200", "--jobs", "2", "--out", out.to_str().unwrap()]);
+    assert_eq!(r.status.code(), Some(2), "{r:?}");
+    let (stdout, stderr) = (String::from_utf8(r.stdout).unwrap(), String::from_utf8(r.stderr).unwrap());
+    assert!(
+        stdout.contains(
+            "runs: 4 trained, 0 skipped (already finished), 0 interrupted, 0 not started, 2 failed in "
+        ),
+        "{stdout}"
+    );
+    for seed in [0, 1] {
+        // The first line of each run's error: the run directory that could not be made.
+        let dir = out.join(format!("quick-2d/DDPG/seed-{seed}"));
+        let line = format!("failed DDPG/seed-{seed}: {}: Not a directory", dir.display());
+        assert!(stderr.lines().any(|l| l.starts_with(&line)), "{stderr}");
+    }
+    assert!(stderr.contains("error: 2 run(s) failed"), "{stderr}");
+    assert!(out.join("quick-2d/FARTDDPG/seed-1/result.json").is_file(), "the other runs finished");
+    assert!(!out.join("quick-2d/report.md").exists(), "no report while runs failed");
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
 /// configs/torcs-real.toml copied beside its race files, so relative paths resolve as in the repo.
 fn torcs_real_copy(name: &str, program: Option<&str>) -> PathBuf {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
