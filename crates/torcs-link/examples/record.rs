@@ -9,7 +9,12 @@
 //! Writes `transcript-real-alpine-1-offtrack-relaunch.txt` (handshake with 50 ms resends, a drive
 //! that steers off the track after 300 steps, the server killed and relaunched, 100 more steps) and
 //! `transcript-real-ruudskogen-race-end.txt` (a one-lap race to `***shutdown***`; all but the
-//! first and last 200 steps are elided, a NOTE says how many datagrams).
+//! first and last 200 steps are elided, a NOTE says how many datagrams). With `--meta` it writes
+//! only `transcript-real-alpine-1-meta-restart.txt`, against a TORCS patched by
+//! `scripts/install-torcs.sh` (scripts/torcs-patches/): 100 steps, `meta 1`, the restart handshake
+//! on the same socket (one SCR(init), no resend), 100 steps of the new race with the same driver;
+//! a resent SCR(init) in place of an action, answered with `***identified***`; then a drive off
+//! the track, `meta 1` after the termination, and 100 steps again.
 #![allow(clippy::print_stdout)]
 
 use std::net::UdpSocket;
@@ -189,16 +194,97 @@ fn race_file(dir: &Path, name: &str, index: u32, edit: impl Fn(String) -> String
     Ok(path)
 }
 
+/// After `meta 1`: `***restart***`, then one SCR(init) (resent only after 1 s) and the first
+/// sensor message of the new race.
+fn restart(link: &mut Link, r: &mut Recorder) -> Res<Sensors> {
+    let mut out = Vec::new();
+    push_action(&mut out, &torcs_link::Action { meta: true, ..torcs_link::Action::default() });
+    let t = Instant::now();
+    link.send(r, &out);
+    loop {
+        let d = link.recv(r, Duration::from_secs(5)).ok_or("no ***restart*** within 5 s")?;
+        if parse_server_message(&d)? == ServerMessage::Restart {
+            break;
+        }
+    }
+    r.note(&format!("***restart*** {:.1} ms after meta 1", t.elapsed().as_secs_f64() * 1e3));
+    let init = format_init("SCR", &DEFAULT_ANGLES);
+    loop {
+        link.send(r, &init);
+        match link.recv(r, Duration::from_secs(1)).map(|d| parse_server_message(&d)) {
+            Some(Ok(ServerMessage::Identified)) => break,
+            Some(other) => return Err(format!("expected ***identified***, got {other:?}").into()),
+            None => r.note("no answer in 1 s: resending"),
+        }
+    }
+    r.note(&format!("identified {:.1} ms after meta 1", t.elapsed().as_secs_f64() * 1e3));
+    match link.recv(r, Duration::from_secs(5)).map(|d| parse_server_message(&d)) {
+        Some(Ok(ServerMessage::Sensors(s))) => {
+            r.note(&format!("first sensors {:.1} ms after meta 1", t.elapsed().as_secs_f64() * 1e3));
+            Ok(*s)
+        }
+        other => Err(format!("expected the first sensors, got {other:?}").into()),
+    }
+}
+
+fn meta_restarts(prefix: &Path, index: u32, dir: &Path, out: &Path) -> Res<()> {
+    let port = scr_port(index);
+    let race = race_file(dir, "race-alpine-1.xml", index, |x| x)?;
+    let mut r = Recorder::new();
+    r.note(&format!(
+        "phase launch: {}/bin/torcs -r race-alpine-1.xml -t 100000000 (patched: scripts/torcs-patches/; \
+         scr_server index {index}, port {port})",
+        prefix.display()
+    ));
+    let mut l = launch(prefix, &race);
+    l.args.extend(["-t".to_string(), "100000000".to_string()]);
+    let mut server = ServerProcess::spawn(&l, Some(port))?;
+    let mut link = Link::new(port)?;
+    r.note("phase handshake: id='SCR', resent every 50 ms");
+    let first = link.identify(&mut r)?;
+    r.note("phase drive: SimpleDriver steering for 100 steps");
+    episode(&mut link, &mut r, first, 100, |_, s| drive(s))?;
+    r.note("phase restart: meta 1 in place of the answer to the last message");
+    let first = restart(&mut link, &mut r)?;
+    r.note("phase drive: the same driver for 100 steps (the new race repeats the first one)");
+    let (_, _, last) = episode(&mut link, &mut r, first, 100, |_, s| drive(s))?;
+    r.note("phase resent init: SCR(init) in place of an answer, then the answer");
+    link.send(&mut r, &format_init("SCR", &DEFAULT_ANGLES));
+    let d = link.recv(&mut r, Duration::from_secs(5)).ok_or("no reply to the resent SCR(init)")?;
+    if parse_server_message(&d)? != ServerMessage::Identified {
+        return Err("the resent SCR(init) was not answered with ***identified***".into());
+    }
+    let (_, _, last) = episode(&mut link, &mut r, last, 1, |_, s| drive(s))?;
+    r.note("phase off track: steer -0.5 (right) until the episode ends, then meta 1");
+    let (end, steps, _) = episode(&mut link, &mut r, last, 5_000, |_, s| {
+        let mut a = drive(s);
+        a[0] = -0.5;
+        a
+    })?;
+    r.note(&format!("episode end: {end:?} after {steps} steps"));
+    let first = restart(&mut link, &mut r)?;
+    episode(&mut link, &mut r, first, 100, |_, s| drive(s))?;
+    r.note("done");
+    server.kill();
+    let p = out.join("transcript-real-alpine-1-meta-restart.txt");
+    rl_core::io::write_atomic(&p, r.text().as_bytes())?;
+    println!("{}: two meta restarts, {end:?} after {steps} steps before the second", p.display());
+    std::fs::remove_dir_all(dir)?;
+    Ok(())
+}
+
 fn main() -> Res<()> {
     let mut args = std::env::args().skip(1);
     let (mut prefix, mut index, mut out) =
         (None, 8u32, PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data")));
+    let mut meta = false;
     while let Some(a) = args.next() {
         let mut value = || args.next().ok_or_else(|| format!("{a} needs a value"));
         match a.as_str() {
             "--torcs" => prefix = Some(PathBuf::from(value()?)),
             "--index" => index = value()?.parse()?,
             "--out" => out = PathBuf::from(value()?),
+            "--meta" => meta = true,
             other => return Err(format!("unknown argument {other:?}").into()),
         }
     }
@@ -206,6 +292,9 @@ fn main() -> Res<()> {
     let port = scr_port(index);
     let dir = std::env::temp_dir().join(format!("torcs-link-record-{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;
+    if meta {
+        return meta_restarts(&prefix, index, &dir, &out);
+    }
 
     // 1. alpine-1: handshake, drive 300 steps, then steer gently right until off the track;
     //    kill the server, relaunch, 100 steps.

@@ -276,3 +276,54 @@ fn recorded_handshakes_resend_every_50_ms_and_the_race_ends_with_shutdown() {
     // The start, steps 1–200, steps 9062–9260; step 9261 was answered with ***shutdown***.
     assert_eq!(eps[0].0.len(), 1 + 200 + 199);
 }
+
+/// Recorded with `examples/record.rs --meta` from a real TORCS 1.3.7 + scr_server patched by
+/// `scripts/install-torcs.sh` (scripts/torcs-patches/), `-t 100000000`, port 3009: 100 steps,
+/// `meta 1`, 100 steps of the new race, a resent SCR(init), a drive off the track, `meta 1`, 100 steps.
+const REAL_META: &str = include_str!("data/transcript-real-alpine-1-meta-restart.txt");
+
+#[test]
+fn recorded_meta_restart_handshake_of_a_patched_torcs() {
+    // Counts by `grep -c ' S>C '` / `grep -c ' C>S '` on the file.
+    assert_eq!(check_all("real-meta", REAL_META, true), (367, 365));
+    let all = read_transcript(REAL_META);
+    let msg = |d: &Datagram| parse_server_message(&d.bytes).unwrap();
+    let is_init = |d: &Datagram| d.to_server && d.bytes.starts_with(b"SCR(init");
+    let metas: Vec<usize> = (0..all.len())
+        .filter(|&i| all[i].to_server && !is_init(&all[i]) && parse_action(&all[i].bytes).unwrap().meta)
+        .collect();
+    assert_eq!(metas.len(), 2);
+    // The handshake: meta 1 → ***restart*** → one SCR(init), no resend → ***identified*** → sensors.
+    for &i in &metas {
+        assert_eq!(msg(&all[i + 1]), ServerMessage::Restart, "line {}", all[i + 1].line);
+        assert!(is_init(&all[i + 2]), "line {}", all[i + 2].line);
+        assert_eq!(msg(&all[i + 3]), ServerMessage::Identified, "line {}", all[i + 3].line);
+        assert!(matches!(msg(&all[i + 4]), ServerMessage::Sensors(_)), "line {}", all[i + 4].line);
+    }
+    // The sensor messages of the freshly launched race and of each restarted one.
+    let first_sensors =
+        all.iter().position(|d| !d.to_server && msg(d) == ServerMessage::Identified).unwrap() + 1;
+    let race =
+        |from: usize| -> Vec<&Datagram> { all[from..].iter().filter(|d| !d.to_server).take(101).collect() };
+    let (fresh, second, third) = (race(first_sensors), race(metas[0] + 4), race(metas[1] + 4));
+    // No countdown: the first message is the car at rest, engine idle, just after t = 0.
+    let first = fresh[0];
+    assert_eq!((field(&first.bytes, "speedX"), field(&first.bytes, "distRaced")), (0.0, 0.0));
+    assert!((0.0..0.03).contains(&field(&first.bytes, "curLapTime")), "line {}", first.line);
+    // A restarted race repeats the fresh one byte for byte under the same driver, also after a
+    // drive into the grass (the third race follows an off-track termination).
+    for (k, (a, b)) in fresh.iter().zip(&second).enumerate() {
+        assert_eq!(a.bytes, b.bytes, "step {k}: lines {} and {}", a.line, b.line);
+    }
+    for (k, (a, b)) in fresh.iter().zip(&third).enumerate() {
+        assert_eq!(a.bytes, b.bytes, "step {k}: lines {} and {}", a.line, b.line);
+    }
+    // A resent SCR(init) mid-race is answered with ***identified*** and not read as an action:
+    // the answer that follows advances the race by one robot step (0.02 s), not two.
+    let dup = (metas[0] + 4..metas[1]).find(|&i| is_init(&all[i])).unwrap();
+    assert_eq!(msg(&all[dup + 1]), ServerMessage::Identified);
+    assert!(all[dup + 2].to_server && !is_init(&all[dup + 2]));
+    let before = all[..dup].iter().rev().find(|d| !d.to_server).unwrap();
+    let dt = field(&all[dup + 3].bytes, "curLapTime") - field(&before.bytes, "curLapTime");
+    assert!((0.015..0.025).contains(&dt), "{dt} s between lines {} and {}", before.line, all[dup + 3].line);
+}
