@@ -1,8 +1,10 @@
-//! Against a real TORCS 1.3.7 + scr_server, launched through its `PREFIX/bin/torcs` wrapper script
-//! (which runs `torcs-bin` as a child): run only with `ARTPILOT_TORCS=PREFIX` (e.g. `/opt/torcs`);
-//! otherwise every test prints "skipped: ARTPILOT_TORCS not set" and passes. The tests take turns
-//! on one scr_server robot, index `ARTPILOT_TORCS_INDEX` (default 8: UDP port 3009), and check
-//! after each that no process of the server is left.
+//! Against a real TORCS 1.3.7 + scr_server installed by `scripts/install-torcs.sh` (with its edits,
+//! scripts/torcs-patches/), launched through its `PREFIX/bin/torcs` wrapper script. Every test is
+//! `#[ignore = "needs ARTPILOT_TORCS"]`; run them with
+//! `ARTPILOT_TORCS=/opt/torcs cargo test --release -p torcs-link --test real_torcs -- --ignored`
+//! (with `--ignored` and the variable unset they fail, saying so). The tests take turns on one
+//! scr_server robot, index `ARTPILOT_TORCS_INDEX` (default 8: UDP port 3009), and check after each
+//! that no process of the server is left.
 #![allow(clippy::print_stdout)]
 
 mod common;
@@ -27,16 +29,17 @@ struct Torcs {
     _turn: MutexGuard<'static, ()>,
 }
 
-fn torcs(test: &str) -> Option<Torcs> {
-    let Ok(prefix) = std::env::var("ARTPILOT_TORCS") else {
-        println!("skipped: ARTPILOT_TORCS not set");
-        return None;
-    };
+fn torcs(test: &str) -> Torcs {
+    let prefix = std::env::var("ARTPILOT_TORCS").ok().filter(|p| !p.is_empty()).unwrap_or_else(|| {
+        panic!(
+            "needs ARTPILOT_TORCS: set ARTPILOT_TORCS=PREFIX, a TORCS installed by scripts/install-torcs.sh"
+        )
+    });
     let turn = TURN.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
     let index = std::env::var("ARTPILOT_TORCS_INDEX").map_or(8, |v| v.parse().expect("ARTPILOT_TORCS_INDEX"));
     let dir = std::env::temp_dir().join(format!("torcs-link-real-{}-{test}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    Some(Torcs { prefix: PathBuf::from(prefix), index, dir, _turn: turn })
+    Torcs { prefix: PathBuf::from(prefix), index, dir, _turn: turn }
 }
 
 impl Torcs {
@@ -103,8 +106,9 @@ fn torcs_bins(pgid: i32) -> Vec<i32> {
 const GONE: Duration = Duration::from_secs(3);
 
 #[test]
+#[ignore = "needs ARTPILOT_TORCS"]
 fn identifies_and_drives_1000_steps() {
-    let Some(t) = torcs("drive") else { return };
+    let t = torcs("drive");
     let m = marker("real-drive");
     let race = t.race("race-alpine-1.xml", |x| x);
     let mut env = TorcsEnv::new(t.cfg(t.launch(&race, &[], &m), 1000).check().unwrap()).unwrap();
@@ -137,8 +141,9 @@ fn identifies_and_drives_1000_steps() {
 }
 
 #[test]
+#[ignore = "needs ARTPILOT_TORCS"]
 fn relaunch_per_episode_ends_the_old_torcs() {
-    let Some(t) = torcs("relaunch") else { return };
+    let t = torcs("relaunch");
     let m = marker("real-relaunch");
     let race = t.race("race-alpine-1.xml", |x| x);
     let mut env = TorcsEnv::new(t.cfg(t.launch(&race, &[], &m), 100).check().unwrap()).unwrap();
@@ -156,7 +161,7 @@ fn relaunch_per_episode_ends_the_old_torcs() {
         for _ in 0..100 {
             assert!(!env.step(&drive(env.last_sensors())).unwrap().info.backend_restart);
         }
-        assert_eq!(survivors(&m).len(), 2, "one wrapper and one torcs-bin");
+        assert_eq!(survivors(&m).len(), 1, "the wrapper execs torcs-bin: one process");
     }
     assert_eq!((env.launches(), env.server_restarts()), (4, 0));
     println!("reset (kill + launch + identify + first message): {times:?}");
@@ -165,8 +170,9 @@ fn relaunch_per_episode_ends_the_old_torcs() {
 }
 
 #[test]
+#[ignore = "needs ARTPILOT_TORCS"]
 fn the_race_end_is_a_shutdown_and_the_next_reset_relaunches() {
-    let Some(t) = torcs("shutdown") else { return };
+    let t = torcs("shutdown");
     let m = marker("real-shutdown");
     // One lap of ruudskogen (about 9,300 steps with this driver).
     let race = t.race("race-ruudskogen.xml", |x| {
@@ -195,8 +201,9 @@ fn the_race_end_is_a_shutdown_and_the_next_reset_relaunches() {
 }
 
 #[test]
+#[ignore = "needs ARTPILOT_TORCS"]
 fn a_killed_torcs_bin_truncates_and_the_next_reset_works() {
-    let Some(t) = torcs("killed") else { return };
+    let t = torcs("killed");
     let m = marker("real-killed");
     let race = t.race("race-alpine-1.xml", |x| x);
     let mut env = TorcsEnv::new(t.cfg(t.launch(&race, &[], &m), 5_000).check().unwrap()).unwrap();
@@ -233,8 +240,9 @@ fn a_killed_torcs_bin_truncates_and_the_next_reset_works() {
 }
 
 #[test]
+#[ignore = "needs ARTPILOT_TORCS"]
 fn a_wrong_race_file_quotes_torcs() {
-    let Some(t) = torcs("wrong-race") else { return };
+    let t = torcs("wrong-race");
     let m = marker("real-wrong");
     let missing = t.dir.join("no-such-race.xml");
     let c = t.cfg(t.launch(&missing, &[], &m), 10).max_consecutive_failures(1);
@@ -278,8 +286,9 @@ fn seeded_drive(t: &Torcs, extra: &[&str], m: &str) -> Vec<Vec<f32>> {
 }
 
 #[test]
+#[ignore = "needs ARTPILOT_TORCS"]
 fn with_a_long_t_the_server_waits_and_runs_repeat_exactly() {
-    let Some(t) = torcs("determinism") else { return };
+    let t = torcs("determinism");
     let m = marker("real-det");
     // -t is the scr_server's wait for each answer in microseconds (select() timeout; default
     // 10,000): with 1,000 s it never reuses old controls, so the race is a function of the answers.
@@ -308,5 +317,94 @@ fn with_a_long_t_the_server_waits_and_runs_repeat_exactly() {
             Some(k) => format!("differ from step {k}"),
         }
     );
+    assert_all_gone(&m, None, t.port(), GONE);
+}
+
+/// One episode after a reset with `seed` (steer perturbed for the first 150 steps): the observations.
+fn seeded_episode(env: &mut TorcsEnv, seed: u64) -> (Vec<Vec<f32>>, Duration) {
+    let t0 = Instant::now();
+    let mut trace = vec![env.reset(Some(seed)).unwrap()];
+    let reset = t0.elapsed();
+    loop {
+        let step = env.step(&drive(env.last_sensors())).unwrap();
+        assert!(!step.info.backend_restart);
+        trace.push(step.obs);
+        if step.terminated || step.truncated {
+            return (trace, reset);
+        }
+    }
+}
+
+#[test]
+#[ignore = "needs ARTPILOT_TORCS"]
+fn a_meta_restart_stays_in_the_process_and_repeats_a_freshly_launched_race() {
+    let t = torcs("meta");
+    let m = marker("real-meta");
+    let race = t.race("race-alpine-1.xml", |x| x);
+    let cfg = |every| {
+        t.cfg(t.launch(&race, &["-t", "100000000"], &m), 400)
+            .reset(Reset::Meta)
+            .relaunch_every(std::num::NonZeroU32::new(every))
+            .perturb(150, 0.3)
+            .check()
+            .unwrap()
+    };
+    let mut env = TorcsEnv::new(cfg(0)).unwrap();
+    let (fresh, _) = seeded_episode(&mut env, 7);
+    assert_eq!(fresh.len(), 401);
+    let pgid = env.server_pgid().unwrap();
+    let bins = torcs_bins(pgid);
+    // Into the grass and out: terminated, then a restart of the same process.
+    env.reset(None).unwrap();
+    let end = loop {
+        let step = env.step(&[-0.6, 0.6, -1.0]).unwrap();
+        if step.terminated || step.truncated {
+            break env.last_end();
+        }
+    };
+    assert_eq!(end, Some(EpisodeEnd::OffTrack));
+    let mut times = Vec::new();
+    for _ in 0..5 {
+        let (trace, reset) = seeded_episode(&mut env, 7);
+        assert!(trace == fresh, "a meta-restarted race differs from the freshly launched one");
+        times.push(reset);
+    }
+    assert_eq!((env.launches(), env.server_restarts()), (1, 0));
+    assert_eq!(env.server_pgid(), Some(pgid));
+    assert_eq!(torcs_bins(pgid), bins, "the same torcs-bin served every race");
+    // Another seed perturbs differently.
+    assert!(seeded_episode(&mut env, 8).0 != fresh);
+    // A new process (what a resumed run starts with) gives the same race again.
+    env.kill_server();
+    assert!(seeded_episode(&mut env, 7).0 == fresh);
+    assert_eq!(env.launches(), 2);
+    let pgid = env.server_pgid();
+    drop(env);
+    // With a relaunch every 2 episodes in between: every race is the same.
+    let mut env = TorcsEnv::new(cfg(2)).unwrap();
+    for _ in 0..4 {
+        assert!(seeded_episode(&mut env, 7).0 == fresh);
+    }
+    assert_eq!(env.launches(), 2);
+    println!("meta resets (meta 1 .. first observation): {times:?}");
+    let last = env.server_pgid();
+    drop(env);
+    assert_all_gone(&m, pgid, t.port(), GONE);
+    assert_all_gone(&m, last, t.port(), GONE);
+}
+
+#[test]
+#[ignore = "needs ARTPILOT_TORCS"]
+fn a_crashed_torcs_bin_is_reported_as_a_crash() {
+    let t = torcs("crash");
+    let m = marker("real-crash");
+    // TORCS 1.3.7 segfaults on a race whose track is not installed (check --runnable catches it first).
+    let race = t.race("race-alpine-1.xml", |x| x.replace(r#"val="alpine-1""#, r#"val="no-such-track""#));
+    let c = t.cfg(t.launch(&race, &[], &m), 10).max_consecutive_failures(1);
+    let err = TorcsEnv::new(c.check().unwrap()).unwrap().reset(None).unwrap_err();
+    let text = err.to_string();
+    println!("{text}");
+    // The wrapper execs torcs-bin, so its status is torcs-bin's: killed by SIGSEGV, not "exit status: 0".
+    assert!(text.contains("signal: 11"), "{text}");
     assert_all_gone(&m, None, t.port(), GONE);
 }
