@@ -202,3 +202,57 @@ fn a_server_that_hangs_mid_episode_is_an_event_not_the_end() {
     assert!(port_is_free(31311) && port_is_free(31312));
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// configs/torcs-real.toml (real TORCS, meta resets) made small: 1 seed × 4,000 steps, records every
+/// 2,000, 3 test rows, a relaunch every 3 episodes; `reset` replaced by `mode`.
+fn real_small(out: &Path, mode: torcs_link::Reset) -> Experiment {
+    let prefix = std::env::var("ARTPILOT_TORCS").ok().filter(|p| !p.is_empty());
+    assert!(
+        prefix.is_some(),
+        "needs ARTPILOT_TORCS: set ARTPILOT_TORCS=PREFIX, a TORCS installed by scripts/install-torcs.sh"
+    );
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("configs/torcs-real.toml");
+    let o = Overrides { seeds: Some(1), steps: Some(4000), out: Some(out.into()) };
+    let mut exp = config::load(&path, &o, &Registry::default()).unwrap().experiment().clone();
+    exp.eval.every = 2000;
+    edit_torcs(&mut exp, |t| {
+        t.test_runs = 3;
+        for c in [&mut t.train, t.test.as_mut().unwrap()] {
+            c.reset = mode;
+            c.relaunch_every =
+                (mode == torcs_link::Reset::Meta).then(|| std::num::NonZeroU32::new(3).unwrap());
+        }
+    });
+    exp
+}
+
+#[test]
+#[ignore = "needs ARTPILOT_TORCS"]
+fn real_torcs_meta_resets_repeat_exactly_across_relaunches_resume_and_the_relaunch_mode() {
+    use torcs_link::Reset;
+    let dirs = [tmp("real-meta-a"), tmp("real-meta-b"), tmp("real-relaunch"), tmp("real-meta-resume")];
+    let a = real_small(&dirs[0], Reset::Meta);
+    assert!(run(&a, false, None).iter().all(|s| *s == RunStatus::Finished));
+    // Same seed, same results: metrics.csv but wall_seconds, and generalization.csv.
+    let b = real_small(&dirs[1], Reset::Meta);
+    run(&b, false, None);
+    same_results(&a, &b);
+    // A restarted race equals a freshly launched one, so relaunching at every episode changes nothing.
+    let c = real_small(&dirs[2], Reset::Relaunch);
+    run(&c, false, None);
+    same_results(&a, &c);
+    // Stopped at step 1,500 (a checkpoint at the end of that episode), then resumed: a resumed run
+    // starts with a new server, and finishes with the numbers of the uninterrupted one.
+    let d = real_small(&dirs[3], Reset::Meta);
+    assert!(run(&d, false, Some(1500)).iter().all(|s| *s == RunStatus::Interrupted));
+    assert!(run(&d, true, None).iter().all(|s| *s == RunStatus::Finished));
+    same_results(&a, &d);
+    for dir in run_dirs(&a) {
+        let m = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+        let episodes: u64 = m.lines().last().unwrap().split(',').nth(5).unwrap().parse().unwrap();
+        assert!(episodes > 3, "relaunches happened in between: {m}");
+    }
+    for d in dirs {
+        std::fs::remove_dir_all(&d).unwrap();
+    }
+}
