@@ -361,3 +361,56 @@ fn reset_seed_and_resume_reproduce_the_start_jitter() {
     assert_eq!(episode(&mut resumed, None), starts[1]);
     assert_eq!(episode(&mut resumed, None), starts[2]);
 }
+
+#[test]
+fn the_simulator_follows_the_restart_handshake_of_a_patched_torcs() {
+    let sim = SimHandle::spawn(no_jitter(), loopback()).unwrap();
+    let sock = UdpSocket::bind(loopback()).unwrap();
+    sock.set_read_timeout(Some(Duration::from_secs(2))).unwrap();
+    sock.connect(sim.addr()).unwrap();
+    let mut buf = [0u8; 2048];
+    let mut recv = |sock: &UdpSocket| {
+        let n = sock.recv(&mut buf).unwrap();
+        parse_server_message(&buf[..n]).unwrap()
+    };
+    let init = format_init("SCR", &DEFAULT_ANGLES);
+    let action = b"(accel 0.5)(brake 0)(gear 1)(steer 0.1000)(clutch 0)(focus 0)(meta 0)";
+    sock.send(&init).unwrap();
+    assert_eq!(recv(&sock), ServerMessage::Identified);
+    let ServerMessage::Sensors(first) = recv(&sock) else { panic!("no first sensors") };
+    sock.send(action).unwrap();
+    let ServerMessage::Sensors(one) = recv(&sock) else { panic!("no sensors") };
+    // A resent SCR(init) in place of an action: ***identified*** again, the same race goes on, and
+    // the action that follows is the one applied (one step later, as without the duplicate).
+    sock.send(&init).unwrap();
+    assert_eq!(recv(&sock), ServerMessage::Identified);
+    sock.send(action).unwrap();
+    let ServerMessage::Sensors(two) = recv(&sock) else { panic!("no sensors") };
+    assert!(two.dist_raced > one.dist_raced && one.dist_raced > first.dist_raced, "{two:?}");
+    // meta 1 → ***restart***; a datagram that is not SCR(init) is skipped; one SCR(init) → a new race.
+    sock.send(b"(accel 0.5)(brake 0)(gear 1)(steer 0.0000)(clutch 0)(focus 0)(meta 1)").unwrap();
+    assert_eq!(recv(&sock), ServerMessage::Restart);
+    sock.send(action).unwrap();
+    sock.send(&init).unwrap();
+    assert_eq!(recv(&sock), ServerMessage::Identified);
+    let ServerMessage::Sensors(again) = recv(&sock) else { panic!("no first sensors") };
+    assert_eq!(again, first, "the new race starts where the first one did (no jitter)");
+    let stats = sim.stop().unwrap();
+    assert_eq!((stats.races, stats.steps, stats.restarts, stats.resent_inits), (2, 2, 1, 1));
+    assert_eq!(stats.bad_datagrams, 1, "the stale action between ***restart*** and SCR(init)");
+}
+
+#[test]
+fn a_meta_reset_sends_one_identification() {
+    // The env's meta reset against the simulator: meta 1, ***restart***, one SCR(init), no resend
+    // (a resend would be counted by the simulator as a resent init or a bad datagram).
+    let sim = SimHandle::spawn(no_jitter(), loopback()).unwrap();
+    let mut env = TorcsEnv::new(quick().port(sim.port()).max_steps(20).check().unwrap()).unwrap();
+    for _ in 0..5 {
+        env.reset(None).unwrap();
+        while !env.step(&[0.0, 0.2, -1.0]).map(|s| s.terminated || s.truncated).unwrap() {}
+    }
+    drop(env);
+    let stats = sim.stop().unwrap();
+    assert_eq!((stats.races, stats.restarts, stats.resent_inits, stats.bad_datagrams), (5, 4, 0, 0));
+}
