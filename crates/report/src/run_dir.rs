@@ -149,6 +149,27 @@ impl Invocation {
         seeds.into_iter().chain(steps).flatten().collect()
     }
 
+    /// The command that continues the study, to be pasted into a POSIX shell in the directory the
+    /// study was started from: `VAR=VALUE … PROGRAM… run CONFIG [--out OUT] FLAGS --jobs N --resume`,
+    /// with `vars` in front (e.g. `ARTPILOT_TORCS`) and `program` the words that start the program
+    /// ([`program`]); every word that needs it is single-quoted.
+    pub fn resume_command(
+        &self,
+        vars: &[(String, String)],
+        program: &[String],
+        config: &Path,
+        out: Option<&Path>,
+        jobs: usize,
+    ) -> String {
+        let mut args = program.to_vec();
+        args.extend(["run".into(), config.display().to_string()]);
+        args.extend(out.into_iter().flat_map(|o| ["--out".into(), o.display().to_string()]));
+        args.extend(self.flags());
+        args.extend(["--jobs".into(), jobs.to_string(), "--resume".into()]);
+        let vars = vars.iter().map(|(k, v)| format!("{k}={}", shell_word(v)));
+        vars.chain(args.iter().map(|a| shell_word(a))).collect::<Vec<_>>().join(" ")
+    }
+
     /// Reads `<dir>/invocation.json` (`None` if the study has none yet).
     ///
     /// # Errors
@@ -165,6 +186,47 @@ impl Invocation {
     pub fn write(&self, dir: &Path) -> Result<(), ReportError> {
         write_json(&dir.join(INVOCATION_FILE), self)
     }
+}
+
+/// `s` as one word for a POSIX shell: as it is when it is only letters, digits and `/._-+=:,@%`,
+/// else single-quoted (`'` as `'\''`); the quoting of `slurm_array::shell_quote`.
+fn shell_word(s: &str) -> String {
+    if !s.is_empty() && s.bytes().all(|b| b.is_ascii_alphanumeric() || b"/._-+=:,@%".contains(&b)) {
+        return s.to_string();
+    }
+    format!("'{}'", s.replace('\'', "'\\''"))
+}
+
+/// The words that start this program again from `cwd`: `cargo run [--release | --profile P]
+/// [--manifest-path W/Cargo.toml] -p PACKAGE --` when the executable `exe` was built by cargo (it
+/// lies in `W/target/PROFILE/`: a target directory, marked by cargo's `CACHEDIR.TAG`, inside a
+/// workspace `W` with a `Cargo.toml`; the manifest path only when `cwd` is outside `W`), else
+/// `arg0`, the program as it was invoked.
+pub fn program(arg0: &str, exe: &Path, cwd: &Path, package: &str) -> Vec<String> {
+    let profile_dir = exe.parent().filter(|_| exe.is_file());
+    let target = profile_dir.and_then(Path::parent).filter(|t| t.join("CACHEDIR.TAG").is_file());
+    let Some(ws) = target.and_then(Path::parent).filter(|w| w.join("Cargo.toml").is_file()) else {
+        return vec![arg0.to_string()];
+    };
+    let mut words = vec!["cargo".to_string(), "run".into()];
+    match profile_dir.and_then(Path::file_name).and_then(|n| n.to_str()) {
+        Some("release") => words.push("--release".into()),
+        Some("debug") | None => {}
+        Some(p) => words.extend(["--profile".into(), p.to_string()]),
+    }
+    if !cwd.starts_with(ws) {
+        words.extend(["--manifest-path".into(), ws.join("Cargo.toml").display().to_string()]);
+    }
+    words.extend(["-p".into(), package.to_string(), "--".into()]);
+    words
+}
+
+/// [`program`] for this process: its `argv[0]`, its executable and its working directory.
+pub fn this_program(package: &str) -> Vec<String> {
+    let arg0 = std::env::args_os().next().map(|a| a.to_string_lossy().into_owned());
+    let (exe, cwd) =
+        (std::env::current_exe().unwrap_or_default(), std::env::current_dir().unwrap_or_default());
+    program(arg0.as_deref().unwrap_or(package), &exe, &cwd, package)
 }
 
 /// The runs (directories with a `run.json`) up to three levels below `dir`, relative to it, sorted.

@@ -85,6 +85,80 @@ fn a_missing_model_points_at_what_there_is() {
 }
 
 #[test]
+fn the_resume_command_runs_in_a_shell_as_printed() {
+    let inv = Invocation { seeds: Some(1), steps: None };
+    let vars = [("ARTPILOT_TORCS".to_string(), "/opt/my torcs".to_string())];
+    let program = ["cargo", "run", "--release", "-p", "runner", "--"].map(String::from);
+    let cmd =
+        inv.resume_command(&vars, &program, Path::new("my configs/it's.toml"), Some(Path::new("/r")), 2);
+    // By hand: the value and the config are single-quoted (`'` as `'\''`), nothing else is.
+    assert_eq!(
+        cmd,
+        "ARTPILOT_TORCS='/opt/my torcs' cargo run --release -p runner -- run 'my configs/it'\\''s.toml' \
+         --out /r --seeds 1 --jobs 2 --resume"
+    );
+    let bare = Invocation::default().resume_command(&[], &["artpilot".into()], Path::new("c.toml"), None, 1);
+    assert_eq!(bare, "artpilot run c.toml --jobs 1 --resume");
+    // Run by sh with a program that prints the variable and its arguments, one per line, from a
+    // folder whose name has a space: every word arrives whole.
+    let dir = common::tmp("resume").join("a b");
+    std::fs::create_dir_all(&dir).unwrap();
+    let echo = dir.join("echo args");
+    std::fs::write(&echo, "#!/bin/sh\nprintf '%s\\n' \"$ARTPILOT_TORCS\" \"$@\"\n").unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&echo, std::fs::Permissions::from_mode(0o755)).unwrap();
+    let program = [echo.display().to_string()];
+    let cmd = inv.resume_command(&vars, &program, Path::new("my configs/it's.toml"), Some(&dir), 2);
+    let out =
+        std::process::Command::new("sh").arg("-c").arg(&cmd).env_remove("ARTPILOT_TORCS").output().unwrap();
+    assert!(out.status.success(), "{cmd}: {out:?}");
+    let want = format!(
+        "/opt/my torcs\nrun\nmy configs/it's.toml\n--out\n{}\n--seeds\n1\n--jobs\n2\n--resume\n",
+        dir.display()
+    );
+    assert_eq!(String::from_utf8(out.stdout).unwrap(), want);
+}
+
+#[test]
+fn the_program_is_cargo_run_when_the_executable_is_in_a_cargo_target_directory() {
+    let ws = common::tmp("program").join("my ws");
+    for profile in ["release", "debug", "fast"] {
+        std::fs::create_dir_all(ws.join("target").join(profile)).unwrap();
+        std::fs::write(ws.join("target").join(profile).join("artpilot"), "").unwrap();
+    }
+    std::fs::write(ws.join("Cargo.toml"), "[workspace]\n").unwrap();
+    let exe = |p: &str| ws.join("target").join(p).join("artpilot");
+    let words = |v: &[&str]| v.iter().map(|w| w.to_string()).collect::<Vec<_>>();
+    let inside = ws.join("crates/runner");
+    // No CACHEDIR.TAG: not a cargo target directory, so the program as invoked.
+    assert_eq!(run_dir::program("./artpilot", &exe("release"), &inside, "runner"), ["./artpilot"]);
+    std::fs::write(ws.join("target/CACHEDIR.TAG"), "Signature: 8a477f597d28d172789f06886806bc55\n").unwrap();
+    let release = run_dir::program("/x/artpilot", &exe("release"), &inside, "runner");
+    assert_eq!(release, words(&["cargo", "run", "--release", "-p", "runner", "--"]));
+    assert_eq!(
+        run_dir::program("a", &exe("debug"), &ws, "runner"),
+        words(&["cargo", "run", "-p", "runner", "--"])
+    );
+    let fast = run_dir::program("a", &exe("fast"), &ws, "runner");
+    assert_eq!(fast, words(&["cargo", "run", "--profile", "fast", "-p", "runner", "--"]));
+    // From outside the workspace cargo needs the manifest.
+    let manifest = ws.join("Cargo.toml").display().to_string();
+    let outside = run_dir::program("a", &exe("release"), Path::new("/"), "runner");
+    assert_eq!(
+        outside,
+        words(&["cargo", "run", "--release", "--manifest-path", &manifest, "-p", "runner", "--"])
+    );
+    // An installed binary elsewhere: as invoked (a name found on PATH stays a name).
+    assert_eq!(
+        run_dir::program("artpilot", Path::new("/usr/local/bin/artpilot"), &ws, "runner"),
+        ["artpilot"]
+    );
+    // Without a workspace manifest above the target directory: as invoked.
+    std::fs::remove_file(ws.join("Cargo.toml")).unwrap();
+    assert_eq!(run_dir::program("/x/artpilot", &exe("release"), &inside, "runner"), ["/x/artpilot"]);
+}
+
+#[test]
 fn invocation_round_trips_and_gives_its_flags() {
     let dir = common::tmp("invocation");
     assert_eq!(Invocation::read(&dir).unwrap(), None);

@@ -110,6 +110,12 @@ pub trait EnvFactory: Send + Sync {
     fn not_runnable(&self) -> Vec<NotRunnable> {
         Vec::new()
     }
+    /// The environment variables (name, value) this configuration was read with and depends on, as
+    /// they are set now, so that a command continuing the experiment sets them again (torcs:
+    /// `ARTPILOT_TORCS` when a launch uses `${prefix}`). Default none.
+    fn env_vars(&self) -> Vec<(String, String)> {
+        Vec::new()
+    }
 }
 
 /// A problem that keeps a valid configuration from running on this machine.

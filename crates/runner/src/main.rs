@@ -163,20 +163,13 @@ fn at_least_one_u32(s: &str) -> Result<u32, String> {
     at_least_one(s).and_then(|n| u32::try_from(n).map_err(|e| e.to_string()))
 }
 
-/// `artpilot run …` with the given flags: the command that continues an interrupted run.
-fn resume_command(
-    config: &std::path::Path,
-    out: Option<&std::path::Path>,
-    inv: &Invocation,
-    jobs: usize,
-) -> String {
-    let mut c = format!("artpilot run {}", config.display());
-    let out = out.map(|o| ["--out".to_string(), o.display().to_string()]).into_iter().flatten();
-    for f in out.chain(inv.flags()) {
-        c.push(' ');
-        c.push_str(&f);
-    }
-    c + &format!(" --jobs {jobs} --resume")
+/// The command that continues an interrupted run, to paste into this shell: this program as it was
+/// invoked (`cargo run …` when cargo built it), the environment variables the config depends on.
+fn resume_command(study: &runner::Study, args: &ExperimentArgs, inv: &Invocation, jobs: usize) -> String {
+    let mut vars: Vec<_> = study.experiments.iter().flat_map(|v| v.envs().env_vars()).collect();
+    vars.dedup();
+    let program = report::run_dir::this_program(env!("CARGO_PKG_NAME"));
+    inv.resume_command(&vars, &program, &args.config, args.out.as_deref(), jobs)
 }
 
 impl ExperimentArgs {
@@ -317,7 +310,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
         }
         Command::Run { exp: args, jobs, resume, quiet, stop_at_step, only } => {
             let study = args.load()?;
-            let (config, out_flag) = (&args.config, &args.out);
+            let config = &args.config;
             if let Some(label) = only {
                 return run_only(&study, config, &label, stop_at_step);
             }
@@ -326,7 +319,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 && let Some(before) = Invocation::read(&study.dir)?
                 && before != inv
             {
-                let again = resume_command(config, out_flag.as_deref(), &before, jobs);
+                let again = resume_command(&study, &args, &before, jobs);
                 anyhow::bail!(
                     "{} was started with other flags; continue it with: {again}",
                     study.dir.display()
@@ -378,7 +371,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 outln!(
                     "interrupted: checkpoints written under {}; continue with: {}",
                     outcome.dir.display(),
-                    resume_command(config, out_flag.as_deref(), &inv, jobs)
+                    resume_command(&study, &args, &inv, jobs)
                 );
                 return Ok(ExitCode::from(130));
             }

@@ -378,6 +378,34 @@ fn check_runnable_names_a_race_file_whose_track_is_not_installed() {
 }
 
 #[test]
+fn the_resume_command_sets_the_torcs_prefix_it_was_given() {
+    // Started with --seeds 1 (its invocation.json), continued with --seeds 2: refused, with the
+    // command that continues it. torcs-real uses ${prefix}, so ARTPILOT_TORCS goes in front, quoted
+    // like the --out folder (both have a space); quick-2d does not use it, so it gets none.
+    let p = torcs_real_copy("resume-prefix", None);
+    let out = p.parent().unwrap().join("out dir");
+    for (config, name) in [(p.clone(), "torcs-real"), (quick(), "quick-2d")] {
+        std::fs::create_dir_all(out.join(name)).unwrap();
+        report::run_dir::Invocation { seeds: Some(1), steps: None }.write(&out.join(name)).unwrap();
+        let r = bin()
+            .arg("run")
+            .arg(&config)
+            .args(["--seeds", "2", "--jobs", "1", "--resume", "--quiet", "--out"])
+            .arg(&out)
+            .env("ARTPILOT_TORCS", "/opt/my torcs")
+            .output()
+            .unwrap();
+        assert_eq!(r.status.code(), Some(2), "{r:?}");
+        let err = String::from_utf8(r.stderr).unwrap();
+        let (head, command) = err.trim_end().split_once("continue it with: ").unwrap();
+        assert!(head.contains("was started with other flags"), "{err}");
+        let tail = format!(" run {} --out '{}' --seeds 1 --jobs 1 --resume", config.display(), out.display());
+        assert!(command.ends_with(&tail), "{err}");
+        assert_eq!(command.starts_with("ARTPILOT_TORCS='/opt/my torcs' "), name == "torcs-real", "{err}");
+    }
+}
+
+#[test]
 fn flag_errors_name_the_flag() {
     for (flag, value, words) in [
         ("--steps", "0", "--steps 0: must be at least 1"),

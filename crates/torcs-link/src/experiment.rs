@@ -109,6 +109,19 @@ impl TorcsSection {
             reason: install.explain(&problem),
         })
     }
+
+    /// `ARTPILOT_TORCS` and its value when it is set and a launch uses `${prefix}` (the variable
+    /// then decides which TORCS runs), else nothing.
+    pub fn env_vars(&self) -> Vec<(String, String)> {
+        let mut launches =
+            [Some(&self.train), self.test.as_ref()].into_iter().flatten().filter_map(|c| c.launch.as_ref());
+        match std::env::var(launch::PREFIX_VAR) {
+            Ok(v) if !v.is_empty() && launches.any(launch::uses_prefix) => {
+                vec![(launch::PREFIX_VAR.into(), v)]
+            }
+            _ => Vec::new(),
+        }
+    }
 }
 
 fn default_test_runs() -> u32 {
@@ -176,6 +189,7 @@ pub fn build(c: TorcsSection, ctx: &EnvContext<'_>) -> Result<Box<dyn EnvFactory
     let real = train.get().simulator.is_none() || test.get().simulator.is_none();
     Ok(Box::new(TorcsEnvs {
         not_runnable: c.not_runnable(ctx.base_dir),
+        env_vars: c.env_vars(),
         train,
         test,
         test_name,
@@ -218,6 +232,7 @@ struct TorcsEnvs {
     races_dir: PathBuf,
     next_id: AtomicU64,
     not_runnable: Vec<NotRunnable>,
+    env_vars: Vec<(String, String)>,
 }
 
 fn torcs_err(e: impl Into<rl_core::BoxError>) -> BuildError {
@@ -289,6 +304,10 @@ impl EnvFactory for TorcsEnvs {
 
     fn not_runnable(&self) -> Vec<NotRunnable> {
         self.not_runnable.clone()
+    }
+
+    fn env_vars(&self) -> Vec<(String, String)> {
+        self.env_vars.clone()
     }
 }
 

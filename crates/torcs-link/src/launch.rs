@@ -35,6 +35,15 @@ fn expand(s: &str, prefix: Option<&str>) -> Result<String, String> {
     }
 }
 
+/// True when `l` uses [`PREFIX_TOKEN`] in its program, arguments, `cwd` or `env`.
+pub fn uses_prefix(l: &LaunchConfig) -> bool {
+    let has = |s: &str| s.contains(PREFIX_TOKEN);
+    has(&l.program.to_string_lossy())
+        || l.args.iter().any(|a| has(a))
+        || l.cwd.as_ref().is_some_and(|c| has(&c.to_string_lossy()))
+        || l.env.values().any(|v| has(v))
+}
+
 /// A path of the config made absolute: relative paths resolve against the config file's folder.
 fn anchor(p: &str, base: &Path) -> String {
     let path = Path::new(p);

@@ -2,7 +2,7 @@
 use std::path::{Path, PathBuf};
 
 use torcs_link::LaunchConfig;
-use torcs_link::launch::{PREFIX_VAR, resolve, runnable, track_not_installed};
+use torcs_link::launch::{PREFIX_VAR, resolve, runnable, track_not_installed, uses_prefix};
 
 fn launch(program: &str, args: &[&str]) -> LaunchConfig {
     let args: Vec<String> = args.iter().map(|a| format!("{a:?}")).collect();
@@ -80,4 +80,16 @@ fn a_race_file_whose_track_is_not_installed_is_named_with_the_path_looked_for() 
     assert_eq!(e.key, "k.args[1]");
     assert!(e.reason.starts_with("race file: "), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn uses_prefix_looks_at_program_arguments_cwd_and_env() {
+    assert!(uses_prefix(&launch("${prefix}/bin/torcs", &[])));
+    assert!(uses_prefix(&launch("torcs", &["-r", "${prefix}/race.xml"])));
+    let mut l = launch("/usr/games/torcs", &["-r", "/abs/race.xml"]);
+    assert!(!uses_prefix(&l));
+    l.env.insert("LD_LIBRARY_PATH".into(), "${prefix}/lib".into());
+    assert!(uses_prefix(&l));
+    let l = LaunchConfig { cwd: Some("${prefix}/share".into()), ..launch("torcs", &[]) };
+    assert!(uses_prefix(&l));
 }
