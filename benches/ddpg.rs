@@ -1,5 +1,6 @@
 //! DDPG and TD3 benches (docs/DESIGN.md §9): one DDPG `update` at batch 64 for (state 10, action 1,
-//! [64, 64]) and (state 29, action 3, [300, 600]); one TD3 `update` at the paper-2d shape (state 10,
+//! [64, 64]), (state 29, action 3, [64, 64]: configs/torcs-real.toml) and (state 29, action 3,
+//! [300, 600]: the paper's TORCS nets); one TD3 `update` at the paper-2d shape (state 10,
 //! action 1, [64, 64], batch 64; the mean over its delay cycle: every 2nd update also trains the
 //! actor); `act` at batch 1; the actor forward pass at batch 1 and 64. One thread (`Par::Seq`).
 //! Run: `cargo bench --bench ddpg`.
@@ -53,7 +54,7 @@ fn fill(agent: &mut dyn Agent, rng: &mut RlRng) {
     }
 }
 
-const CASES: [(usize, usize, &[usize]); 2] = [(10, 1, &[64, 64]), (29, 3, &[300, 600])];
+const CASES: [(usize, usize, &[usize]); 3] = [(10, 1, &[64, 64]), (29, 3, &[64, 64]), (29, 3, &[300, 600])];
 
 fn name(s: usize, a: usize, h: &[usize]) -> String {
     format!("s{s}_a{a}_{}", h.iter().map(|x| x.to_string()).collect::<Vec<_>>().join("x"))

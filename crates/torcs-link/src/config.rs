@@ -15,10 +15,11 @@ use crate::sim::SimConfig;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Reset {
-    /// Send `meta 1`, expect `***restart***`, re-identify (vtorcs, the loopback simulator).
+    /// Send `meta 1`, expect `***restart***`, re-identify on the same socket: a TORCS 1.3.7
+    /// patched by `scripts/install-torcs.sh` (in-process restarts), vtorcs, the loopback simulator.
     Meta,
-    /// Kill the launched server process by its handle and launch it again (TORCS 1.3.7 console
-    /// mode, where `meta 1` kills the server). Needs `launch`.
+    /// Kill the launched server process by its handle and launch it again (any server; the only
+    /// choice for an unpatched TORCS 1.3.7, whose console mode dies on `meta 1`). Needs `launch`.
     Relaunch,
 }
 
