@@ -93,8 +93,8 @@ enum Command {
         /// The directory, OUT/NAME.
         dir: PathBuf,
     },
-    /// Parses and validates an experiment file without running anything; also prints
-    /// `not runnable here: KEY = VALUE: reason` for what this machine lacks (e.g. TORCS).
+    /// Parses and validates an experiment file without running anything: `ok`, or `valid; not
+    /// runnable here:` and a `KEY = VALUE: reason` line for each thing this machine lacks (e.g. TORCS).
     Check {
         /// The experiment file.
         config: PathBuf,
@@ -210,7 +210,8 @@ fn run_only(
 ) -> anyhow::Result<ExitCode> {
     let problems = study.not_runnable();
     if !problems.is_empty() {
-        anyhow::bail!("{}: cannot run here: {}", config.display(), problems.join("; "));
+        let problems: Vec<String> = problems.iter().map(|p| p.to_string()).collect();
+        anyhow::bail!("{}: {}", config.display(), problems.join("; "));
     }
     ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst))
         .map_err(|e| anyhow::anyhow!("installing the signal handler: {e}"))?;
@@ -241,18 +242,6 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Check { config, runnable } => {
             let study = runner::study::load(&config, &Overrides::default(), &Registry::default())?;
-            let problems = study.not_runnable();
-            for p in &problems {
-                outln!("{}: {p}", config.display());
-            }
-            if runnable && !problems.is_empty() {
-                eprintln!(
-                    "error: {}: {} problem(s) keep this experiment from running here",
-                    config.display(),
-                    problems.len()
-                );
-                return Ok(ExitCode::from(2));
-            }
             if let Some(s) = &study.sweep {
                 for (i, p) in s.points.iter().enumerate() {
                     let set: Vec<String> = p.settings.iter().map(|(k, v)| format!("{k} = {v}")).collect();
@@ -260,7 +249,24 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 }
             }
             let (every, dir) = (study.experiments[0].experiment().eval.every, study.dir.display());
-            outln!("{}: ok — {}, records every {every} steps, output {dir}", config.display(), study.size());
+            let what = format!("{}, records every {every} steps, output {dir}", study.size());
+            let problems = study.not_runnable();
+            if problems.is_empty() {
+                outln!("{}: ok — {what}", config.display());
+                return Ok(ExitCode::SUCCESS);
+            }
+            outln!("{}: valid — {what}; not runnable here:", config.display());
+            for p in &problems {
+                outln!("  {} = {:?}: {}", p.key, p.value, p.reason);
+            }
+            if runnable {
+                let n = problems.len();
+                eprintln!(
+                    "error: {}: {n} problem(s) keep this experiment from running here",
+                    config.display()
+                );
+                return Ok(ExitCode::from(2));
+            }
             Ok(ExitCode::SUCCESS)
         }
         Command::Submit { exp: args, partition, time, mem, cpus_per_task, dry_run } => {

@@ -206,11 +206,10 @@ impl Study {
     }
 
     /// Every experiment's environments' reasons not to run here, without repeats.
-    pub fn not_runnable(&self) -> Vec<String> {
-        let mut out: Vec<String> = Vec::new();
+    pub fn not_runnable(&self) -> Vec<crate::NotRunnable> {
+        let mut out = Vec::new();
         for v in &self.experiments {
             for p in v.envs().not_runnable() {
-                let p = p.to_string();
                 if !out.contains(&p) {
                     out.push(p);
                 }

@@ -97,6 +97,14 @@ fn check_accepts_the_shipped_configs() {
         let out = bin().arg("check").arg(&p).output().unwrap();
         assert!(out.status.success(), "{name}: {out:?}");
     }
+    // One line: ok, and the size from quick-2d.toml (3 arms, seeds 0–2, 3,000 steps, every 1,000).
+    let out = bin().arg("check").arg(quick()).output().unwrap();
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    let want = format!(
+        "{}: ok — experiment \"quick-2d\": 3 arms × 3 seeds × 3000 steps, records every 1000 steps, output ",
+        quick().display()
+    );
+    assert!(stdout.starts_with(&want) && stdout.lines().count() == 1, "{stdout}");
 }
 
 fn run(args: &[&str]) -> Output {
@@ -302,22 +310,31 @@ fn torcs_real_copy(name: &str, program: Option<&str>) -> PathBuf {
 
 #[test]
 fn check_says_what_keeps_a_valid_config_from_running_here() {
-    // A valid schema: plain check exits 0 but names each problem; --runnable exits 2; run refuses.
+    // A valid schema: plain check exits 0, says once that the config is valid (not "ok") and lists
+    // what it lacks here, one problem a line; --runnable prints the same and exits 2; run refuses.
     let p = torcs_real_copy("runnable", Some("/nonexistent/bin/torcs"));
     let out = bin().arg("check").arg(&p).env_remove("ARTPILOT_TORCS").output().unwrap();
     assert_eq!(out.status.code(), Some(0), "{out:?}");
     let stdout = String::from_utf8(out.stdout).unwrap();
-    assert!(
-        stdout.contains(
-            "not runnable here: env.torcs.train.launch.program = \"/nonexistent/bin/torcs\": no such file"
-        ),
+    let lines: Vec<&str> = stdout.lines().collect();
+    let head = format!("{}: valid — experiment \"torcs-real\": 3 arms × 5 seeds × 300000 steps", p.display());
+    assert!(lines[0].starts_with(&head) && lines[0].ends_with("; not runnable here:"), "{stdout}");
+    assert_eq!(
+        lines[1..],
+        [
+            "  env.torcs.train.launch.program = \"/nonexistent/bin/torcs\": no such file",
+            "  env.torcs.test.launch.program = \"/nonexistent/bin/torcs\": no such file"
+        ],
         "{stdout}"
     );
-    assert!(stdout.contains("env.torcs.test.launch.program"), "{stdout}");
+    assert!(!stdout.contains(": ok"), "{stdout}");
     // The race files exist (resolved against the config's folder): no complaint about them.
     assert!(!stdout.contains("race file not found"), "{stdout}");
-    let out = bin().args(["check", "--runnable"]).arg(&p).output().unwrap();
-    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    let runnable = bin().args(["check", "--runnable"]).arg(&p).env_remove("ARTPILOT_TORCS").output().unwrap();
+    assert_eq!(runnable.status.code(), Some(2), "{runnable:?}");
+    assert_eq!(String::from_utf8(runnable.stdout).unwrap(), stdout);
+    let err = String::from_utf8(runnable.stderr).unwrap();
+    assert!(err.contains("2 problem(s) keep this experiment from running here"), "{err}");
     let out_dir = tmp("runnable-out");
     let out = bin().arg("run").arg(&p).arg("--out").arg(&out_dir).arg("--quiet").output().unwrap();
     assert_eq!(out.status.code(), Some(2), "{out:?}");
