@@ -81,7 +81,13 @@ fn torcs_configs_are_the_paper_set_up() {
     let real_valid = load(&root.join("torcs-alpine.toml"));
     let (real, t) = (real_valid.experiment(), &torcs(&real_valid));
     assert!(t.train.simulator.is_none() && t.test_track.is_none());
-    assert_eq!(format!("{:?}", t.train.reset), "Relaunch");
+    // In-process restarts (a TORCS patched by scripts/install-torcs.sh), a fresh process every 500.
+    assert_eq!(format!("{:?}", t.train.reset), "Meta");
+    assert_eq!(t.train.relaunch_every.map(|n| n.get()), Some(500));
+    assert_eq!(
+        t.test.as_ref().map(|c| (c.reset, c.relaunch_every.map(|n| n.get()))),
+        Some((t.train.reset, Some(500)))
+    );
     assert_eq!(t.train.port, 3001);
     let args = |c: &TorcsSection, test: bool| {
         let cfg = if test { t.test.as_ref().unwrap() } else { &c.train };
