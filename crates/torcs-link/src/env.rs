@@ -122,6 +122,20 @@ impl TorcsEnv {
         })
     }
 
+    /// True when `cfg` drives the same server the same way as this environment: equal in every
+    /// field but the launch's log file. Such a config can take this environment's server over: a
+    /// meta-restarted race repeats a freshly launched one, so results do not change.
+    pub fn serves(&self, cfg: &ValidTorcsConfig) -> bool {
+        let strip = |c: &TorcsConfig| {
+            let mut c = c.clone();
+            if let Some(l) = c.launch.as_mut() {
+                l.log = None;
+            }
+            c
+        };
+        self.cfg.simulator.is_none() && strip(&self.cfg) == strip(cfg.get())
+    }
+
     /// The server address the environment talks to.
     pub fn server(&self) -> (String, u16) {
         (self.host.clone(), self.port)

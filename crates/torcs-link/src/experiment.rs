@@ -338,9 +338,16 @@ impl Torcs {
             Inner::Shared(slot) => {
                 let mut g = slot.lock().map_err(|_| backend("the TORCS server slot is poisoned".into()))?;
                 if take && g.as_ref().is_none_or(|(id, _)| *id != self.id) {
-                    *g = None; // kill the previous owner's server before launching ours
-                    let e = TorcsEnv::new(self.cfg.clone()).map_err(|e| backend(e.to_string()))?;
-                    *g = Some((self.id, e));
+                    match g.take() {
+                        // The same race file and settings (the evaluation of the training track,
+                        // the test rows): keep the running server; the next reset restarts its race.
+                        Some((_, e)) if e.serves(&self.cfg) => *g = Some((self.id, e)),
+                        previous => {
+                            drop(previous); // kill the previous owner's server before launching ours
+                            let e = TorcsEnv::new(self.cfg.clone()).map_err(|e| backend(e.to_string()))?;
+                            *g = Some((self.id, e));
+                        }
+                    }
                 }
                 Ok(match g.as_mut() {
                     Some((id, e)) if *id == self.id => Some(f(e)),
