@@ -186,6 +186,26 @@ fn launch(prefix: &Path, race: &Path) -> LaunchConfig {
     LaunchConfig::new(prefix.join("bin/torcs"), ["-r".to_string(), race.display().to_string()])
 }
 
+/// A new recording: the launch noted as `what`, the server launched with `extra` arguments, the
+/// handshake (50 ms resends); returns the recorder, the server, the link and the first sensors.
+fn start(
+    prefix: &Path,
+    race: &Path,
+    extra: &[&str],
+    port: u16,
+    what: &str,
+) -> Res<(Recorder, ServerProcess, Link, Sensors)> {
+    let mut r = Recorder::new();
+    r.note(&format!("phase launch: {}/bin/torcs {what}", prefix.display()));
+    let mut l = launch(prefix, race);
+    l.args.extend(extra.iter().map(|a| a.to_string()));
+    let server = ServerProcess::spawn(&l, Some(port))?;
+    let mut link = Link::new(port)?;
+    r.note("phase handshake: id='SCR', resent every 50 ms");
+    let first = link.identify(&mut r)?;
+    Ok((r, server, link, first))
+}
+
 fn race_file(dir: &Path, name: &str, index: u32, edit: impl Fn(String) -> String) -> Res<PathBuf> {
     let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(name);
     let xml = race_file_for_index(&std::fs::read_to_string(src)?, index)?;
@@ -230,18 +250,10 @@ fn restart(link: &mut Link, r: &mut Recorder) -> Res<Sensors> {
 fn meta_restarts(prefix: &Path, index: u32, dir: &Path, out: &Path) -> Res<()> {
     let port = scr_port(index);
     let race = race_file(dir, "race-alpine-1.xml", index, |x| x)?;
-    let mut r = Recorder::new();
-    r.note(&format!(
-        "phase launch: {}/bin/torcs -r race-alpine-1.xml -t 100000000 (patched: scripts/torcs-patches/; \
-         scr_server index {index}, port {port})",
-        prefix.display()
-    ));
-    let mut l = launch(prefix, &race);
-    l.args.extend(["-t".to_string(), "100000000".to_string()]);
-    let mut server = ServerProcess::spawn(&l, Some(port))?;
-    let mut link = Link::new(port)?;
-    r.note("phase handshake: id='SCR', resent every 50 ms");
-    let first = link.identify(&mut r)?;
+    let what = format!(
+        "-r race-alpine-1.xml -t 100000000 (patched: scripts/torcs-patches/; scr_server index {index}, port {port})"
+    );
+    let (mut r, mut server, mut link, first) = start(prefix, &race, &["-t", "100000000"], port, &what)?;
     r.note("phase drive: SimpleDriver steering for 100 steps");
     episode(&mut link, &mut r, first, 100, |_, s| drive(s))?;
     r.note("phase restart: meta 1 in place of the answer to the last message");
@@ -299,15 +311,8 @@ fn main() -> Res<()> {
     // 1. alpine-1: handshake, drive 300 steps, then steer gently right until off the track;
     //    kill the server, relaunch, 100 steps.
     let race = race_file(&dir, "race-alpine-1.xml", index, |x| x)?;
-    let mut r = Recorder::new();
-    r.note(&format!(
-        "phase launch: {}/bin/torcs -r race-alpine-1.xml (scr_server index {index}, port {port})",
-        prefix.display()
-    ));
-    let mut server = ServerProcess::spawn(&launch(&prefix, &race), Some(port))?;
-    let mut link = Link::new(port)?;
-    r.note("phase handshake: id='SCR', resent every 50 ms");
-    let first = link.identify(&mut r)?;
+    let what = format!("-r race-alpine-1.xml (scr_server index {index}, port {port})");
+    let (mut r, mut server, mut link, first) = start(&prefix, &race, &[], port, &what)?;
     r.note(
         "phase drive: SimpleDriver steering for 300 steps, then steer -0.3 (right) until the episode ends",
     );
@@ -339,15 +344,8 @@ fn main() -> Res<()> {
     let race = race_file(&dir, "race-ruudskogen.xml", index, |x| {
         x.replace(r#"<attnum name="laps" val="2"/>"#, r#"<attnum name="laps" val="1"/>"#)
     })?;
-    let mut r = Recorder::new();
-    r.note(&format!(
-        "phase launch: {}/bin/torcs -r race-ruudskogen.xml with laps = 1 (port {port})",
-        prefix.display()
-    ));
-    let mut server = ServerProcess::spawn(&launch(&prefix, &race), Some(port))?;
-    let mut link = Link::new(port)?;
-    r.note("phase handshake: id='SCR', resent every 50 ms");
-    let first = link.identify(&mut r)?;
+    let what = format!("-r race-ruudskogen.xml with laps = 1 (port {port})");
+    let (mut r, mut server, mut link, first) = start(&prefix, &race, &[], port, &what)?;
     r.note(
         "phase drive: SimpleDriver steering to the end of the race (the middle of the lap is elided below)",
     );

@@ -21,7 +21,7 @@ pub use track::{Projection, Track, TrackShape};
 
 use crate::action::{Action, DEFAULT_ANGLES, parse_action, parse_init};
 use crate::error::{ParamsError, TorcsError};
-use crate::sensors::{IDENTIFIED, RESTART, SHUTDOWN, push_sensors};
+use crate::sensors::{IDENTIFIED, RESTART, SHUTDOWN, TRACK_SENSORS, push_sensors};
 
 /// How the simulator waits for replies.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -335,25 +335,30 @@ pub fn serve(cfg: &SimConfig, socket: &UdpSocket, control: &SimControl) -> Resul
         Car::new(&track, lateral, yaw)
     };
 
+    // An accepted identification (client, its sensor angles): a new race starts for it.
+    let mut accepted: Option<(SocketAddr, [f32; TRACK_SENSORS])> = None;
     while !control.stop.load(Ordering::Relaxed) {
+        if let Some((from, a)) = accepted.take() {
+            angles = a;
+            peer = Some(from);
+            send(socket, IDENTIFIED, from)?;
+            stats.races += 1;
+            car = new_race();
+            controls = Action::default();
+            race_step = 0;
+            out.clear();
+            push_sensors(&mut out, &car.sensors(&track, &angles, &mut scratch));
+            send(socket, &out, from)?;
+            phase = Phase::Running;
+            continue;
+        }
         match phase {
             Phase::Silent => std::thread::sleep(POLL),
             Phase::Waiting => {
                 let Some((n, from)) = recv(socket, &mut buf, POLL)? else { continue };
-                if let Ok(a) = parse_init(&buf[..n], &cfg.client_id) {
-                    angles = a;
-                    peer = Some(from);
-                    send(socket, IDENTIFIED, from)?;
-                    stats.races += 1;
-                    car = new_race();
-                    controls = Action::default();
-                    race_step = 0;
-                    out.clear();
-                    push_sensors(&mut out, &car.sensors(&track, &angles, &mut scratch));
-                    send(socket, &out, from)?;
-                    phase = Phase::Running;
-                } else {
-                    stats.bad_datagrams += 1;
+                match parse_init(&buf[..n], &cfg.client_id) {
+                    Ok(a) => accepted = Some((from, a)),
+                    Err(_) => stats.bad_datagrams += 1,
                 }
             }
             Phase::Running => {
@@ -380,16 +385,7 @@ pub fn serve(cfg: &SimConfig, socket: &UdpSocket, control: &SimControl) -> Resul
                                 continue;
                             }
                             // Identification by another client mid-race: a new race for it.
-                            angles = a;
-                            peer = Some(from);
-                            send(socket, IDENTIFIED, from)?;
-                            stats.races += 1;
-                            car = new_race();
-                            controls = Action::default();
-                            race_step = 0;
-                            out.clear();
-                            push_sensors(&mut out, &car.sensors(&track, &angles, &mut scratch));
-                            send(socket, &out, from)?;
+                            accepted = Some((from, a));
                             continue;
                         }
                         match parse_action(d) {
