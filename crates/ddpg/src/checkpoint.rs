@@ -119,7 +119,7 @@ fn read_net(st: &SafeTensors<'_>, name: &str, m: &mut Mlp, path: &Path) -> Resul
 }
 
 /// Writes the networks `nets` (name, network) to `dir/model.safetensors` and `meta` to
-/// `dir/model.json`, each atomically, weights first.
+/// `dir/model.json`, each atomically with its checksum beside it (`NAME.crc32`), weights first.
 pub(crate) fn save_model_files(
     dir: &Path,
     nets: &[(&str, &Mlp)],
@@ -134,22 +134,39 @@ pub(crate) fn save_model_files(
     let info = HashMap::from([("format".to_string(), "pt".to_string())]);
     let bytes = safetensors::serialize(views, Some(info)).map_err(|e| model_err(dir, e.to_string()))?;
     let wpath = dir.join(WEIGHTS_FILE);
-    rl_core::io::write_atomic(&wpath, &bytes).map_err(|source| DdpgError::Io { path: wpath, source })?;
+    rl_core::io::write_atomic_checked(&wpath, &bytes)
+        .map_err(|source| DdpgError::Io { path: wpath, source })?;
     let json = serde_json::to_vec_pretty(meta).map_err(|e| model_err(dir, e.to_string()))?;
     let mpath = dir.join(METADATA_FILE);
-    rl_core::io::write_atomic(&mpath, &json).map_err(|source| DdpgError::Io { path: mpath, source })?;
+    rl_core::io::write_atomic_checked(&mpath, &json)
+        .map_err(|source| DdpgError::Io { path: mpath, source })?;
     Ok(())
+}
+
+/// What to do about a damaged model file.
+const DAMAGED_MODEL: &str = "this model cannot be used: save it again from the trained agent (a run's \
+                             best/ and final/ models: train the run again); if you edited the file on \
+                             purpose, delete its .crc32 beside it";
+
+/// Reads a model file, checked against its `.crc32` (files saved before checksums are read as
+/// they are).
+fn read_model_file(path: &Path) -> Result<Vec<u8>, DdpgError> {
+    rl_core::io::read_checked(path).map_err(|e| match e.advice(DAMAGED_MODEL) {
+        rl_core::io::VerifyError::Damaged(d) => DdpgError::Damaged(d),
+        rl_core::io::VerifyError::Io { path, source } => DdpgError::Io { path, source },
+        other => model_err(path, other.to_string()),
+    })
 }
 
 /// Reads a model directory written by [`save_model_files`] for an agent whose own metadata is
 /// `mine` (format version, algorithm and network shapes must match) into `nets`, which are changed
-/// only if every tensor was read.
+/// only if every tensor was read. Each file is checked against its checksum first.
 pub(crate) fn load_model_files(
     dir: &Path,
     mine: &ModelMetadata,
     nets: &mut [(&str, &mut Mlp)],
 ) -> Result<(), DdpgError> {
-    let read = |p: PathBuf| std::fs::read(&p).map_err(|source| DdpgError::Io { path: p, source });
+    let read = |p: PathBuf| read_model_file(&p);
     let mpath = dir.join(METADATA_FILE);
     let meta: ModelMetadata =
         serde_json::from_slice(&read(mpath.clone())?).map_err(|e| model_err(&mpath, e.to_string()))?;

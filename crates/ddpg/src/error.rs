@@ -162,6 +162,10 @@ pub enum DdpgError {
         /// What is wrong.
         detail: String,
     },
+    /// A model file is damaged (it does not match the checksum saved beside it): its path, what is
+    /// wrong and what to do. Nothing of it was loaded.
+    #[error(transparent)]
+    Damaged(#[from] rl_core::io::DamagedFile),
 }
 
 impl From<DdpgError> for AgentError {

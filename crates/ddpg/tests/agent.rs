@@ -270,11 +270,8 @@ fn model_files_are_safetensors_with_torch_layout() {
     let mut wide = agent(small().hidden(vec![16, 13]), 3, 2, 4);
     assert!(wide.load(&dir).is_err());
     let text = std::fs::read_to_string(dir.join(ddpg::METADATA_FILE)).unwrap();
-    std::fs::write(
-        dir.join(ddpg::METADATA_FILE),
-        text.replace("\"format_version\": 1", "\"format_version\": 2"),
-    )
-    .unwrap();
+    let edited = text.replace("\"format_version\": 1", "\"format_version\": 2");
+    rl_core::io::write_atomic_checked(&dir.join(ddpg::METADATA_FILE), edited.as_bytes()).unwrap();
     let e = fresh.load(&dir).unwrap_err().to_string();
     assert!(e.contains("format_version 2"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
@@ -306,7 +303,9 @@ fn poison_critic(ag: &mut Ddpg, name: &str, f: impl Fn(usize, f32) -> f32) {
             (n.clone(), safetensors::tensor::TensorView::new(safetensors::Dtype::F32, s.clone(), d).unwrap())
         })
         .collect();
-    std::fs::write(dir.join(ddpg::WEIGHTS_FILE), safetensors::serialize(views, None).unwrap()).unwrap();
+    // Edited on purpose: with its checksum, so it is not taken for damage.
+    let st = safetensors::serialize(views, None).unwrap();
+    rl_core::io::write_atomic_checked(&dir.join(ddpg::WEIGHTS_FILE), &st).unwrap();
     ag.load_model(&dir).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
 }

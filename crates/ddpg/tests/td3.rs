@@ -55,7 +55,9 @@ fn load_hand_weights(ag: &mut Td3, name: &str, tensors: &[(&str, Vec<usize>, Vec
             (n.to_string(), view)
         })
         .collect();
-    std::fs::write(dir.join(ddpg::WEIGHTS_FILE), safetensors::serialize(views, None).unwrap()).unwrap();
+    // Edited on purpose: with its checksum, so it is not taken for damage.
+    let st = safetensors::serialize(views, None).unwrap();
+    rl_core::io::write_atomic_checked(&dir.join(ddpg::WEIGHTS_FILE), &st).unwrap();
     ag.load_model(&dir).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -160,7 +160,9 @@ fn non_finite_critic_loss_stops_the_update_and_changes_nothing() {
             (n.clone(), safetensors::tensor::TensorView::new(safetensors::Dtype::F32, s.clone(), d).unwrap())
         })
         .collect();
-    std::fs::write(dir.join(ddpg::WEIGHTS_FILE), safetensors::serialize(views, None).unwrap()).unwrap();
+    // Edited on purpose: with its checksum, so it is not taken for damage.
+    let st = safetensors::serialize(views, None).unwrap();
+    rl_core::io::write_atomic_checked(&dir.join(ddpg::WEIGHTS_FILE), &st).unwrap();
     ag.load_model(&dir).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
     let before = ag.clone();
