@@ -4,12 +4,13 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use pulp::Arch;
 
+use crate::aligned::Aligned;
 use crate::equations::{
     check_input_values, choice_denominator, fuzzy_min, in_unit, intersection_norm, learned, match_criterion,
     match_of,
 };
 use crate::error::FuzzyArtError;
-use crate::float::{CAP_QUANTUM, Float, private::Scan};
+use crate::float::{CAP_QUANTUM, Float, PRUNE_MIN_DIM, ROW_PAD, private::Scan};
 use crate::params::FuzzyArtValidParams;
 
 /// The outcome of presenting one input (the generic form of `rl_core::Resonance`).
@@ -45,18 +46,23 @@ pub struct FuzzyResonance<F> {
 /// compiled `FuzzyART` label for label and weight for weight.
 ///
 /// Storage is dimension-major (for each i, the categories contiguous, capacity a multiple of 16
-/// with doubling growth) and the choice pass is vectorised across categories with runtime SIMD
-/// dispatch (`pulp`); each category's sum is still sequential, so results are bit-identical to a
-/// scalar implementation. A single pass tracks both the overall best-choice category and the best
-/// category among those passing vigilance, which is exactly what a search in sorted order finds.
+/// with doubling growth; rows 64-byte aligned and a line apart from a power-of-two stride) and the
+/// choice pass is vectorised across categories with runtime SIMD dispatch (`pulp`); each category's
+/// sum is still sequential, so results are bit-identical to a scalar implementation. A single pass
+/// tracks both the overall best-choice category and the best category among those passing
+/// vigilance, which is exactly what a search in sorted order finds; `learn` below `max_categories`
+/// (and, from d = 12 on, every search) first runs a pass that tracks only the latter and skips the
+/// remaining rows of any block of categories a bound shows cannot pass vigilance, so the full pass
+/// runs only when its best-choice category is needed.
 #[derive(Clone, Debug)]
 pub struct FuzzyArt<F: Float> {
     pub(crate) params: FuzzyArtValidParams<F>,
     pub(crate) input_dim: usize,
     n: usize,
     cap: usize,
-    /// Weight i of category j at `w[i * cap + j]`, i < 2d.
-    w: Vec<F>,
+    /// Weight i of category j at `w[i * stride + j]`, i < 2d, with `stride = cap + ROW_PAD`.
+    stride: usize,
+    w: Aligned<F>,
     /// α + |w_j| (the choice denominator, |w_j| summed in index order), NaN for unused slots.
     dens: Vec<F>,
     /// Smallest numerator with fl(num / d) ≥ ρ: `num >= theta` is exactly the match test.
@@ -95,7 +101,8 @@ impl<F: Float> FuzzyArt<F> {
             input_dim,
             n: 0,
             cap: 0,
-            w: Vec::new(),
+            stride: 0,
+            w: Aligned::default(),
             dens: Vec::new(),
             dim,
             clamped: ClampCount::default(),
@@ -174,15 +181,17 @@ impl<F: Float> FuzzyArt<F> {
         if out.len() != self.state_dim() {
             return Err(FuzzyArtError::Length { what: "output", got: out.len(), expected: self.state_dim() });
         }
+        let w = self.w.as_slice();
         for (i, o) in out.iter_mut().enumerate() {
-            *o = self.w[i * self.cap + category];
+            *o = w[i * self.stride + category];
         }
         Ok(())
     }
 
     /// All prototypes, one `Vec` of length 2d per category, in category order.
     pub fn prototypes(&self) -> Vec<Vec<F>> {
-        (0..self.n).map(|j| (0..self.state_dim()).map(|i| self.w[i * self.cap + j]).collect()).collect()
+        let w = self.w.as_slice();
+        (0..self.n).map(|j| (0..self.state_dim()).map(|i| w[i * self.stride + j]).collect()).collect()
     }
 
     /// Presents `x` and learns from it (one step of online training).
@@ -204,11 +213,7 @@ impl<F: Float> FuzzyArt<F> {
         if self.n == 0 {
             return Err(FuzzyArtError::Empty);
         }
-        let scan = self.scan(x);
-        let (category, resonant) = match scan.resonant {
-            Some(j) => (j, true),
-            None => (scan.best, false),
-        };
+        let (category, resonant) = self.resonant_or_best(x);
         let match_value = self.report_match(self.match_value(x, category));
         Ok(FuzzyResonance { category, match_value, created: false, resonant })
     }
@@ -244,13 +249,7 @@ impl<F: Float> FuzzyArt<F> {
         if self.n == 0 {
             return Err(FuzzyArtError::Empty);
         }
-        Ok(rows
-            .chunks_exact(self.input_dim)
-            .map(|x| {
-                let scan = self.scan(x);
-                scan.resonant.unwrap_or(scan.best)
-            })
-            .collect())
+        Ok(rows.chunks_exact(self.input_dim).map(|x| self.resonant_or_best(x).0).collect())
     }
 
     fn check_rows(&self, rows: &[F]) -> Result<(), FuzzyArtError> {
@@ -270,26 +269,44 @@ impl<F: Float> FuzzyArt<F> {
         if self.n == 0 {
             return self.commit(x);
         }
-        let scan = self.scan(x);
-        if let Some(j) = scan.resonant {
-            let raw = self.update(x, j);
-            let match_value = self.report_match(raw);
-            return FuzzyResonance { category: j, match_value, created: false, resonant: true };
-        }
-        match self.params.max_categories() {
-            Some(max) if self.n >= max.get() => {
-                let j = scan.best;
+        // Below `max_categories` the best-choice category is never needed: the resonant-only pass.
+        let at_max = matches!(self.params.max_categories(), Some(max) if self.n >= max.get());
+        let chosen =
+            if at_max { Some(self.resonant_or_best(x)) } else { self.scan_resonant(x).map(|j| (j, true)) };
+        match chosen {
+            Some((j, resonant)) => {
                 let raw = self.update(x, j);
                 let match_value = self.report_match(raw);
-                FuzzyResonance { category: j, match_value, created: false, resonant: false }
+                FuzzyResonance { category: j, match_value, created: false, resonant }
             }
-            _ => self.commit(x),
+            None => self.commit(x),
         }
     }
 
     /// The SIMD choice pass over all categories (best choice, and best passing vigilance).
     pub(crate) fn scan(&self, x: &[F]) -> Scan {
-        F::scan(self.arch, x, &self.w, self.cap, &self.dens, self.n, self.theta)
+        F::scan(self.arch, x, self.w.as_slice(), self.stride, &self.dens, self.n, self.theta)
+    }
+
+    /// The first category in choice order passing vigilance (`true`), else the best-choice one
+    /// (`false`). From [`PRUNE_MIN_DIM`] on, the resonant-only pass first and the full pass only when
+    /// nothing resonates; below it (where nothing is skipped), one full pass.
+    fn resonant_or_best(&self, x: &[F]) -> (usize, bool) {
+        if self.input_dim >= PRUNE_MIN_DIM {
+            match self.scan_resonant(x) {
+                Some(j) => (j, true),
+                None => (self.scan(x).best, false),
+            }
+        } else {
+            let scan = self.scan(x);
+            scan.resonant.map_or((scan.best, false), |j| (j, true))
+        }
+    }
+
+    /// `self.scan(x).resonant` by the resonant-only pass, which skips the rest of a block as soon as
+    /// a bound shows that none of its categories can pass vigilance (bit-identical, faster).
+    pub(crate) fn scan_resonant(&self, x: &[F]) -> Option<usize> {
+        F::scan_resonant(self.arch, x, self.w.as_slice(), self.stride, &self.dens, self.n, self.theta)
     }
 
     /// The cached choice denominator α + |w_j| of category j.
@@ -300,8 +317,9 @@ impl<F: Float> FuzzyArt<F> {
 
     /// M_j = |I ∧ w_j| / d, the sum in index order (as [`crate::match_value`]).
     fn match_value(&self, x: &[F], j: usize) -> F {
-        let cap = self.cap;
-        match_of(intersection_norm(x, |i| self.w[i * cap + j]), self.dim)
+        let stride = self.stride;
+        let w = self.w.as_slice();
+        match_of(intersection_norm(x, |i| w[i * stride + j]), self.dim)
     }
 
     /// The reported match value: min(m, 1), a clamp counted (m ≥ 0 always: a sum of minima of
@@ -319,7 +337,7 @@ impl<F: Float> FuzzyArt<F> {
     /// order; returns the raw match M_j = |I ∧ w_j| / d of the weights before the update (the same
     /// sum as [`Self::match_value`]).
     fn update(&mut self, x: &[F], j: usize) -> F {
-        let (d, cap) = (self.input_dim, self.cap);
+        let (d, stride) = (self.input_dim, self.stride);
         let (beta, keep) = (self.params.learning_rate(), self.one_minus_beta);
         let mut num = F::ZERO;
         let mut norm = F::ZERO;
@@ -331,11 +349,12 @@ impl<F: Float> FuzzyArt<F> {
             *slot = new;
             norm += new;
         };
+        let w = self.w.as_mut_slice();
         for (i, &v) in x.iter().enumerate() {
-            step(&mut self.w[i * cap + j], v);
+            step(&mut w[i * stride + j], v);
         }
         for (i, &v) in x.iter().enumerate() {
-            step(&mut self.w[(d + i) * cap + j], F::ONE - v);
+            step(&mut w[(d + i) * stride + j], F::ONE - v);
         }
         self.dens[j] = choice_denominator(self.params.choice(), norm);
         match_of(num, self.dim)
@@ -347,15 +366,16 @@ impl<F: Float> FuzzyArt<F> {
             self.grow();
         }
         let j = self.n;
-        let (d, cap) = (self.input_dim, self.cap);
+        let (d, stride) = (self.input_dim, self.stride);
         let mut norm = F::ZERO;
+        let w = self.w.as_mut_slice();
         for (i, &v) in x.iter().enumerate() {
-            self.w[i * cap + j] = v;
+            w[i * stride + j] = v;
             norm += v;
         }
         for (i, &v) in x.iter().enumerate() {
             let c = F::ONE - v;
-            self.w[(d + i) * cap + j] = c;
+            w[(d + i) * stride + j] = c;
             norm += c;
         }
         self.dens[j] = choice_denominator(self.params.choice(), norm);
@@ -366,15 +386,18 @@ impl<F: Float> FuzzyArt<F> {
     /// Doubles the capacity (at least [`CAP_QUANTUM`]), keeping the dimension-major layout.
     fn grow(&mut self) {
         let new_cap = (self.cap * 2).max(CAP_QUANTUM);
+        let new_stride = new_cap + ROW_PAD;
         let two_d = self.state_dim();
-        let mut w = vec![F::ZERO; two_d * new_cap];
+        let mut w = Aligned::zeros(two_d * new_stride);
+        let (old, new) = (self.w.as_slice(), w.as_mut_slice());
         for i in 0..two_d {
-            w[i * new_cap..i * new_cap + self.n]
-                .copy_from_slice(&self.w[i * self.cap..i * self.cap + self.n]);
+            new[i * new_stride..i * new_stride + self.n]
+                .copy_from_slice(&old[i * self.stride..i * self.stride + self.n]);
         }
         self.w = w;
         self.dens.resize(new_cap, F::parse_decimal("NaN"));
         self.cap = new_cap;
+        self.stride = new_stride;
     }
 
     /// Rebuilds a network from category-major prototypes (each checked to be 2d values in [0, 1]).
@@ -390,8 +413,10 @@ impl<F: Float> FuzzyArt<F> {
         while cap < n {
             cap *= 2;
         }
+        let stride = cap + ROW_PAD;
         art.cap = cap;
-        art.w = vec![F::ZERO; two_d * cap];
+        art.stride = stride;
+        art.w = Aligned::zeros(two_d * stride);
         art.dens = vec![F::parse_decimal("NaN"); cap];
         for (j, p) in prototypes.enumerate() {
             if p.len() != two_d {
@@ -406,7 +431,7 @@ impl<F: Float> FuzzyArt<F> {
                         detail: format!("category {j} weight {i} = {v} is not a finite value in [0, 1]"),
                     });
                 }
-                art.w[i * cap + j] = v;
+                art.w.as_mut_slice()[i * stride + j] = v;
                 norm += v;
             }
             art.dens[j] = choice_denominator(art.params.choice(), norm);

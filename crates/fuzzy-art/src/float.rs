@@ -72,8 +72,26 @@ pub(crate) mod private {
         /// One pass over `n` categories: numerators |I ∧ w_j| (sums in index order), choice
         /// T_j = num / den_j (den_j = α + |w_j|), vigilance `num >= theta`; see [`crate::FuzzyArt`].
         #[allow(clippy::too_many_arguments)]
-        fn scan(arch: Arch, x: &[Self], w: &[Self], cap: usize, dens: &[Self], n: usize, theta: Self)
-        -> Scan;
+        fn scan(
+            arch: Arch,
+            x: &[Self],
+            w: &[Self],
+            stride: usize,
+            dens: &[Self],
+            n: usize,
+            theta: Self,
+        ) -> Scan;
+        /// [`Scan::resonant`] of [`Sealed::scan`], by a pass that tracks only the resonant maximum and
+        /// skips most of the weights of categories that provably cannot pass vigilance.
+        fn scan_resonant(
+            arch: Arch,
+            x: &[Self],
+            w: &[Self],
+            stride: usize,
+            dens: &[Self],
+            n: usize,
+            theta: Self,
+        ) -> Option<usize>;
     }
 }
 
@@ -82,15 +100,39 @@ use private::Scan;
 /// Category capacity is always a multiple of this (covers every SIMD width, 512-bit f32 included).
 pub(crate) const CAP_QUANTUM: usize = 16;
 
+/// Padding between weight rows: the row stride is capacity + this, so rows whose capacity is a power
+/// of two do not all map to the same cache sets.
+pub(crate) const ROW_PAD: usize = CAP_QUANTUM;
+
 /// Arguments of the SIMD choice pass.
 struct ScanOp<'a, T> {
     x: &'a [T],
     w: &'a [T],
-    cap: usize,
+    stride: usize,
     dens: &'a [T],
     n: usize,
     theta: T,
 }
+
+/// Arguments of the resonant-only pass ([`private::Sealed::scan_resonant`]).
+struct ResonantOp<'a, T> {
+    x: &'a [T],
+    w: &'a [T],
+    stride: usize,
+    dens: &'a [T],
+    n: usize,
+    theta: T,
+}
+
+/// The resonant-only pass bounds a block's numerators after this many input dimensions first …
+const PRUNE_FIRST: usize = 8;
+/// … then after every this many more.
+const PRUNE_STEP: usize = 4;
+/// Smallest input dimension d the resonant-only pass prunes at (below it the bound stages cost
+/// more than the rows they can skip).
+pub(crate) const PRUNE_MIN_DIM: usize = 12;
+/// Largest d·u (u the unit roundoff) the pruning bound is proved for (f32: d ≤ 16,384).
+const PRUNE_MAX_DU: f64 = 1.0 / 1024.0;
 
 /// Lane indices 0..16.
 const IOTA32: [u32; 16] = [0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15];
@@ -109,12 +151,12 @@ macro_rules! impl_float {
             #[inline(always)]
             fn with_simd<S: Simd>(self, simd: S) -> Scan {
                 let lanes = core::mem::size_of::<S::$vec>() / core::mem::size_of::<$t>();
-                debug_assert!(CAP_QUANTUM % lanes == 0 && self.cap % CAP_QUANTUM == 0);
+                debug_assert!(CAP_QUANTUM % lanes == 0 && self.stride % CAP_QUANTUM == 0);
                 let x = self.x;
                 let d = x.len();
                 let two_d = 2 * d;
-                let cap = self.cap;
-                let w = &self.w[..two_d * cap];
+                let stride = self.stride;
+                let w = &self.w[..two_d * stride];
                 let n_chunks = self.n.div_ceil(lanes);
                 let zero = simd.$splat(0.0);
                 let one = simd.$splat(1.0);
@@ -138,7 +180,7 @@ macro_rules! impl_float {
                         for i in 0..two_d {
                             let xi = if i < d { x[i] } else { 1.0 - x[i - d] };
                             let xv = simd.$splat(xi);
-                            let base = i * cap + k * lanes;
+                            let base = i * stride + k * lanes;
                             let row = S::$as_simd(&w[base..base + $nb * lanes]).0;
                             for b in 0..$nb {
                                 acc[b] = simd.$add(acc[b], simd.$min(xv, row[b]));
@@ -208,6 +250,142 @@ macro_rules! impl_float {
             }
         }
 
+        impl WithSimd for ResonantOp<'_, $t> {
+            type Output = Option<usize>;
+
+            /// The resonant maximum of [`ScanOp`] (same trackers, same filter, same divisions), with
+            /// the best-choice tracking left out and a bound that skips blocks early.
+            ///
+            /// The bound: with t_i = min(I_i, w_ji) ≥ 0, a dimension's pair t_i + t_(d+i) is at most
+            /// x_i + fl(1 − x_i) ≤ 1 + u. After the pairs of the first m dimensions (any order),
+            /// summed in `bound`, the numerator (the sequential sum over all 2d terms) satisfies
+            /// num ≤ bound + (d − m) + 5.1·d²·u when d·u ≤ 2⁻¹⁰, and fl(bound + rest) with
+            /// rest = fl((d − m) + 16·d²·u) exceeds that. So a lane with fl(bound + rest) below
+            /// max(θ, fl(r·den)) has num below it too: the exact filter would reject it, and a
+            /// block of such lanes is skipped without reading its remaining rows. Any other block
+            /// gets the exact pass of [`ScanOp`]; the result is bit for bit that of [`ScanOp`].
+            #[inline(always)]
+            fn with_simd<S: Simd>(self, simd: S) -> Option<usize> {
+                let lanes = core::mem::size_of::<S::$vec>() / core::mem::size_of::<$t>();
+                debug_assert!(CAP_QUANTUM % lanes == 0 && self.stride % CAP_QUANTUM == 0);
+                let x = self.x;
+                let d = x.len();
+                let two_d = 2 * d;
+                let stride = self.stride;
+                let w = &self.w[..two_d * stride];
+                let n_chunks = self.n.div_ceil(lanes);
+                let zero = simd.$splat(0.0);
+                let one = simd.$splat(1.0);
+                let none = simd.$splat(-1.0);
+                let theta = simd.$splat(self.theta);
+                let iota = S::$as_simd_u(&$iota[..lanes]).0[0];
+                let unit = f64::from(<$t>::EPSILON) / 2.0;
+                let prune = d >= PRUNE_MIN_DIM && d as f64 * unit <= PRUNE_MAX_DU;
+                let margin = 16.0 * (d * d) as f64 * unit;
+                let mut res_tv = none;
+                let mut res_iv = simd.$splat_u(0);
+                let mut res_v = none;
+
+                macro_rules! block {
+                    ($k:expr, $nb:literal) => {{
+                        let k = $k;
+                        let den = S::$as_simd(&self.dens[k * lanes..(k + $nb) * lanes]).0;
+                        // The exact filter's threshold (as in ScanOp): num >= max(θ, fl(r·den)).
+                        let mut thr = [theta; $nb];
+                        for b in 0..$nb {
+                            thr[b] = simd.$max(theta, simd.$mul(res_v, den[b]));
+                        }
+                        let mut live = true;
+                        if prune {
+                            let mut bound = [zero; $nb];
+                            let (mut i, mut end) = (0, PRUNE_FIRST.min(d));
+                            loop {
+                                while i < end {
+                                    let xv = simd.$splat(x[i]);
+                                    let cv = simd.$splat(1.0 - x[i]);
+                                    let lo = i * stride + k * lanes;
+                                    let hi = (d + i) * stride + k * lanes;
+                                    let row = S::$as_simd(&w[lo..lo + $nb * lanes]).0;
+                                    let crow = S::$as_simd(&w[hi..hi + $nb * lanes]).0;
+                                    for b in 0..$nb {
+                                        bound[b] = simd.$add(bound[b], simd.$min(xv, row[b]));
+                                        bound[b] = simd.$add(bound[b], simd.$min(cv, crow[b]));
+                                    }
+                                    i += 1;
+                                }
+                                let rest = simd.$splat(((d - i) as f64 + margin) as $t);
+                                let mut may_pass = simd.$gt(zero, one);
+                                for b in 0..$nb {
+                                    let up = simd.$add(bound[b], rest);
+                                    may_pass = simd.$or_m(may_pass, simd.$ge(up, thr[b]));
+                                }
+                                if simd.$reduce_max(simd.$select(may_pass, one, zero)) == 0.0 {
+                                    live = false;
+                                    break;
+                                }
+                                if i == d {
+                                    break;
+                                }
+                                end = (end + PRUNE_STEP).min(d);
+                            }
+                        }
+                        if live {
+                            let mut acc = [zero; $nb];
+                            for i in 0..two_d {
+                                let xi = if i < d { x[i] } else { 1.0 - x[i - d] };
+                                let xv = simd.$splat(xi);
+                                let base = i * stride + k * lanes;
+                                let row = S::$as_simd(&w[base..base + $nb * lanes]).0;
+                                for b in 0..$nb {
+                                    acc[b] = simd.$add(acc[b], simd.$min(xv, row[b]));
+                                }
+                            }
+                            let mut any = simd.$gt(zero, one);
+                            for b in 0..$nb {
+                                any = simd.$or_m(any, simd.$ge(acc[b], thr[b]));
+                            }
+                            if simd.$reduce_max(simd.$select(any, one, zero)) > 0.0 {
+                                for b in 0..$nb {
+                                    let idx = simd.$add_u(simd.$splat_u(((k + b) * lanes) as $u), iota);
+                                    let t = simd.$div(acc[b], den[b]);
+                                    let tr = simd.$select(simd.$ge(acc[b], theta), t, none);
+                                    let m = simd.$gt(tr, res_tv);
+                                    res_tv = simd.$select(m, tr, res_tv);
+                                    res_iv = simd.$select_u(m, idx, res_iv);
+                                }
+                                res_v = simd.$splat(simd.$reduce_max(res_tv));
+                            }
+                        }
+                    }};
+                }
+
+                let mut k = 0;
+                while k + 8 <= n_chunks {
+                    block!(k, 8);
+                    k += 8;
+                }
+                while k + 2 <= n_chunks {
+                    block!(k, 2);
+                    k += 2;
+                }
+                while k < n_chunks {
+                    block!(k, 1);
+                    k += 1;
+                }
+
+                let mut rt = [0.0 as $t; 16];
+                let mut ri = [0 as $u; 16];
+                S::$as_mut_simd(&mut rt[..lanes]).0[0] = res_tv;
+                S::$as_mut_simd_u(&mut ri[..lanes]).0[0] = res_iv;
+                let rm = simd.$reduce_max(res_tv);
+                let mut res = usize::MAX;
+                for l in 0..lanes {
+                    res = res.min(if rt[l] == rm { ri[l] as usize } else { usize::MAX });
+                }
+                (rm >= 0.0).then_some(res)
+            }
+        }
+
         impl private::Sealed for $t {
             const ZERO: Self = 0.0;
             const ONE: Self = 1.0;
@@ -248,12 +426,24 @@ macro_rules! impl_float {
                 arch: Arch,
                 x: &[Self],
                 w: &[Self],
-                cap: usize,
+                stride: usize,
                 dens: &[Self],
                 n: usize,
                 theta: Self,
             ) -> Scan {
-                arch.dispatch(ScanOp { x, w, cap, dens, n, theta })
+                arch.dispatch(ScanOp { x, w, stride, dens, n, theta })
+            }
+
+            fn scan_resonant(
+                arch: Arch,
+                x: &[Self],
+                w: &[Self],
+                stride: usize,
+                dens: &[Self],
+                n: usize,
+                theta: Self,
+            ) -> Option<usize> {
+                arch.dispatch(ResonantOp { x, w, stride, dens, n, theta })
             }
         }
     };

@@ -141,10 +141,10 @@ fn scalar_search<F: Num>(art: &FuzzyArt<F>, x: &[F]) -> (usize, Option<usize>, V
 }
 
 /// Runs `steps` seeded inputs through a network and checks, before every `learn`, that the SIMD pass
-/// (dispatched and pulp's scalar fallback) picks the categories the scalar functions pick, and after
-/// it that the weights, cached denominators and reported match value are the scalar functions' bit
-/// for bit; the clamp counter counts exactly the raw matches above 1. Returns (categories, number
-/// of resonant `learn` steps).
+/// and the resonant-only pass (dispatched and pulp's scalar fallback) pick the categories the scalar
+/// functions pick, and after it that the weights, cached denominators and reported match value are
+/// the scalar functions' bit for bit; the clamp counter counts exactly the raw matches above 1.
+/// Returns (categories, number of resonant `learn` steps).
 fn scan_equals_scalar_functions<F: Num>(
     seed: u64,
     d: usize,
@@ -152,33 +152,67 @@ fn scan_equals_scalar_functions<F: Num>(
     rho: f64,
     beta: f64,
 ) -> (usize, usize) {
+    scan_equals_scalar_functions_on::<F>(seed, d, steps, rho, beta, false)
+}
+
+/// [`scan_equals_scalar_functions`]; with `near`, three inputs in four are an earlier input, a
+/// quarter of them as it was and the rest with about a third of its components moved by a few
+/// 1/64 steps or a little noise (clamped to [0, 1]), so that at large d and high ρ inputs resonate, tie and match exactly at ρ.
+fn scan_equals_scalar_functions_on<F: Num>(
+    seed: u64,
+    d: usize,
+    steps: usize,
+    rho: f64,
+    beta: f64,
+    near: bool,
+) -> (usize, usize) {
     let p = FuzzyArtParams::<F>::default().vigilance(F::of(rho)).learning_rate(F::of(beta)).check().unwrap();
     let mut art = FuzzyArt::new(p, d).unwrap();
     let mut rng = rl_core::rng::stream(seed, "fuzzy-art.equations");
     let (alpha, beta) = (p.choice(), p.learning_rate());
     let mut clamps = 0u64;
     let mut resonances = 0;
+    let mut seen: Vec<Vec<f64>> = Vec::new();
     for step in 0..steps {
-        let x: Vec<F> = (0..d)
-            .map(|_| {
-                if rng.random::<bool>() {
-                    F::of(rng.random::<f64>())
-                } else {
-                    F::of(f64::from(rng.random_range(0..=8u32)) / 8.0) // exact ties and M = ρ cases
+        let raw: Vec<f64> = if near && !seen.is_empty() && rng.random_range(0..4u32) > 0 {
+            let mut x = seen[rng.random_range(0..seen.len())].clone();
+            let exact_copy = rng.random_range(0..4u32) == 0; // resonates even at ρ = 1
+            for v in x.iter_mut().filter(|_| !exact_copy) {
+                match rng.random_range(0..6u32) {
+                    0 => *v += f64::from(rng.random_range(-3..=3i32)) / 64.0,
+                    1 => *v += 0.02 * (rng.random::<f64>() - 0.5),
+                    _ => {}
                 }
-            })
-            .collect();
+                *v = v.clamp(0.0, 1.0);
+            }
+            x
+        } else {
+            (0..d)
+                .map(|_| {
+                    if rng.random::<bool>() {
+                        rng.random::<f64>()
+                    } else {
+                        f64::from(rng.random_range(0..=8u32)) / 8.0 // exact ties and M = ρ cases
+                    }
+                })
+                .collect()
+        };
+        let x: Vec<F> = raw.iter().map(|&v| F::of(v)).collect();
+        seen.push(raw);
         let (raw_match, expected_weight) = if art.n_categories() == 0 {
             (None, None)
         } else {
             let (best, resonant, m) = scalar_search(&art, &x);
             let scan = art.scan(&x);
             assert_eq!((scan.best, scan.resonant), (best, resonant), "step {step}: SIMD pass vs scalar");
+            assert_eq!(art.scan_resonant(&x), resonant, "step {step}: resonant-only pass vs scalar");
             let arch = art.arch;
             art.arch = pulp::Arch::Scalar;
             let scan = art.scan(&x);
+            let scalar_resonant = art.scan_resonant(&x);
             art.arch = arch;
             assert_eq!((scan.best, scan.resonant), (best, resonant), "step {step}: scalar fallback");
+            assert_eq!(scalar_resonant, resonant, "step {step}: resonant-only scalar fallback");
             let c = art.classify(&x).unwrap();
             let j = resonant.unwrap_or(best);
             clamps += u64::from(m[j] > F::ONE);
@@ -240,5 +274,32 @@ fn simd_scan_equals_scalar_equations_f32() {
     {
         let (_, r) = scan_equals_scalar_functions::<f32>(seed, d, 1500, rho, beta);
         assert!(r > 100, "seed {seed}: {r} resonant steps");
+    }
+}
+
+/// At d ≥ 12 the resonant-only pass skips blocks by a bound (TORCS: d = 29); it must pick exactly
+/// the scalar functions' category there too, in both precisions, from ρ = 0 to 1, with near-duplicate
+/// inputs (ties, M = ρ exactly, resonance in most steps) and fresh ones (commits).
+#[test]
+fn resonant_pass_equals_scalar_equations_at_large_d() {
+    let mut seed = 40;
+    for &(d, rho, beta) in &[
+        (29, 0.97, 1.0),
+        (29, 0.9, 0.5),
+        (29, 0.75, 1.0),
+        (12, 0.95, 1.0),
+        (12, 0.8, 0.25),
+        (64, 0.97, 1.0),
+        (29, 1.0, 1.0),
+        (29, 0.0, 1.0),
+    ] {
+        seed += 1;
+        let (n, r) = scan_equals_scalar_functions_on::<f32>(seed, d, 1500, rho, beta, true);
+        assert!(n > 64 || rho < 0.5, "seed {seed}: full blocks need more than 64 categories: {n}");
+        assert!(r > 150, "seed {seed}: {r} resonant steps");
+        seed += 1;
+        let (n, r) = scan_equals_scalar_functions_on::<f64>(seed, d, 1500, rho, beta, true);
+        assert!(n > 64 || rho < 0.5, "seed {seed}: full blocks need more than 64 categories: {n}");
+        assert!(r > 150, "seed {seed}: {r} resonant steps");
     }
 }

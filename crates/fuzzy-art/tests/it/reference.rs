@@ -168,6 +168,16 @@ fn fast_path_equals_sorted_search_with_many_categories() {
 }
 
 #[test]
+fn fast_path_equals_sorted_search_at_torcs_size() {
+    // d = 29 (TORCS's features): the resonant-only pass prunes blocks by a bound from d = 12 on.
+    compare::<f32>(31, 29, 3000, 0.97, 1.0, None);
+    compare::<f64>(32, 29, 3000, 0.9, 0.5, None);
+    compare::<f32>(33, 16, 3000, 0.75, 1.0, None);
+    compare::<f64>(34, 29, 2000, 0.95, 1.0, Some(200));
+    compare::<f32>(35, 29, 2000, 0.97, 0.25, Some(150));
+}
+
+#[test]
 fn fast_path_equals_sorted_search_at_max_categories() {
     compare::<f64>(11, 5, 2000, 0.9, 1.0, Some(37));
     compare::<f32>(12, 2, 2000, 0.95, 0.5, Some(5));
