@@ -1,30 +1,23 @@
-//! Model files for users (safetensors + JSON metadata) and the whole training state (`Persist`).
+//! Model files for users (safetensors + JSON metadata); the versions of those and of the whole
+//! training state (`Persist`, written by `actor_critic::state`).
 
 use std::collections::HashMap;
-use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
-use rl_core::persist::{
-    read_f32s_into, read_header, read_u64, read_value, write_f32s, write_header, write_u64, write_value,
-};
-use rl_core::{Persist, PersistError};
 use safetensors::{Dtype, SafeTensors, tensor::TensorView};
 use serde::{Deserialize, Serialize};
 
-use crate::agent::Ddpg;
-use crate::error::{DdpgError, format_err};
+use crate::error::DdpgError;
 use crate::mlp::{Activation, Mlp};
 
-/// Version of the model files written by [`Ddpg::save_model`] and [`crate::Td3::save_model`].
+/// Version of the model files written by [`crate::Ddpg::save_model`] and [`crate::Td3::save_model`].
 pub const MODEL_FORMAT_VERSION: u32 = 1;
-/// Version of the training state written by [`Persist::save_state`] (DDPG and TD3).
+/// Version of the training state written by [`rl_core::Persist::save_state`] (DDPG and TD3).
 pub const STATE_FORMAT_VERSION: u32 = 1;
 /// Name of the weights file in a model directory.
 pub const WEIGHTS_FILE: &str = "model.safetensors";
 /// Name of the metadata file in a model directory.
 pub const METADATA_FILE: &str = "model.json";
-
-const STATE_TAG: &[u8; 8] = b"DDPGSTAT";
 
 /// One network's entry in `model.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -59,9 +52,6 @@ pub struct ModelMetadata {
     /// How tensors are named and laid out.
     pub layout: String,
 }
-
-pub(crate) const LAYOUT: &str = "{net}.{i}.weight: f32 [out, in] row-major (torch.nn.Linear), {net}.{i}.bias: f32 [out]; \
-                      i = 0-based linear layer; net = actor | critic";
 
 fn le_bytes(v: impl Iterator<Item = f32>) -> Vec<u8> {
     v.flat_map(f32::to_le_bytes).collect()
@@ -224,133 +214,5 @@ pub(crate) fn model_metadata(
         critic: net_meta(critic),
         weights_file: WEIGHTS_FILE.into(),
         layout: layout.into(),
-    }
-}
-
-impl Ddpg {
-    /// The metadata [`Ddpg::save_model`] writes.
-    pub fn model_metadata(&self) -> ModelMetadata {
-        let dims = (self.state_dim, self.action_dim);
-        model_metadata("ddpg", dims, &self.params.hidden, (&self.actor, &self.critic), LAYOUT)
-    }
-
-    /// Writes the online actor and critic to `dir/model.safetensors` (tensors `actor.{i}.weight`
-    /// `[out, in]` row-major as `torch.nn.Linear` stores them, `actor.{i}.bias` `[out]`, the same for
-    /// `critic`) and `dir/model.json` ([`ModelMetadata`]), each atomically, weights first.
-    ///
-    /// # Errors
-    /// I/O failures.
-    pub fn save_model(&self, dir: &Path) -> Result<(), DdpgError> {
-        save_model_files(dir, &[("actor", &self.actor), ("critic", &self.critic)], &self.model_metadata())
-    }
-
-    /// Loads a model written by [`Ddpg::save_model`] into the online and target networks (the
-    /// targets are set equal to the loaded networks; optimiser state, replay and counters are kept).
-    ///
-    /// # Errors
-    /// I/O failures, another format version or algorithm, or shapes that differ from this agent's.
-    pub fn load_model(&mut self, dir: &Path) -> Result<(), DdpgError> {
-        let mine = self.model_metadata();
-        load_model_files(dir, &mine, &mut [("actor", &mut self.actor), ("critic", &mut self.critic)])?;
-        self.actor_target = self.actor.clone();
-        self.critic_target = self.critic.clone();
-        Ok(())
-    }
-}
-
-/// Counters and small state of a checkpoint.
-#[derive(Serialize, Deserialize)]
-struct StateMeta {
-    state_dim: usize,
-    action_dim: usize,
-    hidden: Vec<usize>,
-    batch_size: usize,
-    explore_steps: u64,
-    updates: u64,
-    clipped_actions: u64,
-    actor_adam_steps: u64,
-    critic_adam_steps: u64,
-    ou_state: Option<Vec<f64>>,
-}
-
-impl Persist for Ddpg {
-    /// Writes everything needed to continue bit-identically: counters, noise state, the four
-    /// networks, both optimisers' moments and step counts, and the filled part of the replay buffer.
-    fn save_state(&self, w: &mut dyn Write) -> Result<(), PersistError> {
-        write_header(w, STATE_TAG, STATE_FORMAT_VERSION)?;
-        let meta = StateMeta {
-            state_dim: self.state_dim,
-            action_dim: self.action_dim,
-            hidden: self.params.hidden.clone(),
-            batch_size: self.params.batch_size,
-            explore_steps: self.explorer.explore_steps,
-            updates: self.updates,
-            clipped_actions: self.explorer.clipped_actions,
-            actor_adam_steps: self.actor_adam.steps(),
-            critic_adam_steps: self.critic_adam.steps(),
-            ou_state: self.explorer.ou_state(),
-        };
-        write_value(w, &meta)?;
-        for net in [&self.actor, &self.actor_target, &self.critic, &self.critic_target] {
-            write_f32s(w, net.params())?;
-        }
-        for adam in [&self.actor_adam, &self.critic_adam] {
-            write_f32s(w, adam.first_moments())?;
-            write_f32s(w, adam.second_moments())?;
-        }
-        self.replay.save_state(w)?;
-        write_u64(w, u64::from_le_bytes(*b"DDPG-END"))?;
-        Ok(())
-    }
-
-    /// Restores a state written by [`Persist::save_state`] of an agent with the same dimensions,
-    /// hidden sizes, batch size, replay capacity and noise kind (learning rates, γ, τ and σ may
-    /// differ: the new values apply from then on). After an error the agent may be partly
-    /// overwritten: build a new one.
-    fn load_state(&mut self, r: &mut dyn Read) -> Result<(), PersistError> {
-        read_header(r, STATE_TAG, STATE_FORMAT_VERSION, "ddpg")?;
-        let meta: StateMeta = read_value(r, "ddpg counters")?;
-        if (meta.state_dim, meta.action_dim, &meta.hidden, meta.batch_size)
-            != (self.state_dim, self.action_dim, &self.params.hidden, self.params.batch_size)
-        {
-            return Err(format_err(
-                "ddpg",
-                format!(
-                    "state for dims {}/{}, hidden {:?}, batch {}; this agent has {}/{}, {:?}, {}",
-                    meta.state_dim,
-                    meta.action_dim,
-                    meta.hidden,
-                    meta.batch_size,
-                    self.state_dim,
-                    self.action_dim,
-                    self.params.hidden,
-                    self.params.batch_size
-                ),
-            ));
-        }
-        if !self.explorer.set_ou_state(meta.ou_state.as_deref()) {
-            return Err(format_err("ddpg", "noise kind or size differs from this agent's"));
-        }
-        read_f32s_into(r, self.actor.params_mut(), "actor")?;
-        read_f32s_into(r, self.actor_target.params_mut(), "actor_target")?;
-        read_f32s_into(r, self.critic.params_mut(), "critic")?;
-        read_f32s_into(r, self.critic_target.params_mut(), "critic_target")?;
-        for (adam, steps, what) in [
-            (&mut self.actor_adam, meta.actor_adam_steps, "actor adam"),
-            (&mut self.critic_adam, meta.critic_adam_steps, "critic adam"),
-        ] {
-            let (m, v, t) = adam.state_mut();
-            read_f32s_into(r, m, what)?;
-            read_f32s_into(r, v, what)?;
-            *t = steps;
-        }
-        self.replay.load_state(r)?;
-        if read_u64(r)? != u64::from_le_bytes(*b"DDPG-END") {
-            return Err(format_err("ddpg", "missing end marker"));
-        }
-        self.explorer.explore_steps = meta.explore_steps;
-        self.updates = meta.updates;
-        self.explorer.clipped_actions = meta.clipped_actions;
-        Ok(())
     }
 }

@@ -2,6 +2,7 @@
 
 #[macro_use]
 mod kernels;
+mod actor_critic;
 mod adam;
 mod agent;
 mod checkpoint;

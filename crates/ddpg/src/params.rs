@@ -48,54 +48,113 @@ impl Default for NoiseParams {
     }
 }
 
-/// DDPG hyper-parameters as written in a config file (unchecked; defaults = docs/DESIGN.md §4).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct DdpgParams {
-    /// Hidden layer widths of both actor and critic (default [64, 64]).
-    pub hidden: Vec<usize>,
-    /// Actor Adam learning rate (default 1e-4).
-    pub actor_lr: f32,
-    /// Critic Adam learning rate (default 1e-3).
-    pub critic_lr: f32,
-    /// Adam β1 (default 0.9).
-    pub adam_beta1: f32,
-    /// Adam β2 (default 0.999).
-    pub adam_beta2: f32,
-    /// Adam ε (default 1e-8).
-    pub adam_eps: f32,
-    /// Discount γ (default 0.99).
-    pub gamma: f32,
-    /// Soft target update rate τ (default 0.001).
-    pub tau: f32,
-    /// Mini-batch size (default 64).
-    pub batch_size: usize,
-    /// Replay buffer capacity (default 1,000,000).
-    pub replay_capacity: usize,
-    /// Explore steps with uniform random actions before learning starts (default 1,000).
-    pub warmup_steps: u64,
-    /// Exploration noise (default Gaussian σ 0.1).
-    pub noise: NoiseParams,
-}
+/// Declares an actor-critic agent's hyper-parameters as written in a config file (unchecked): the
+/// fields every agent of this crate has, with docs/DESIGN.md §4's defaults, then the agent's own
+/// `$field: $type = $default`; serde with `deny_unknown_fields` (a missing field takes its
+/// default), `Default`, and a builder-style setter per field. With fields of its own the struct
+/// also gets `shared()`, the common fields as `DdpgParams`.
+macro_rules! actor_critic_params {
+    ($(#[$doc:meta])* $name:ident {}) => {
+        actor_critic_params!(@struct $(#[$doc])* $name {});
+    };
+    ($(#[$doc:meta])* $name:ident { $($(#[$fdoc:meta])* $field:ident: $ty:ty = $default:expr,)+ }) => {
+        actor_critic_params!(@struct $(#[$doc])* $name { $($(#[$fdoc])* $field: $ty = $default,)+ });
 
-impl Default for DdpgParams {
-    fn default() -> Self {
-        Self {
-            hidden: vec![64, 64],
-            actor_lr: 1e-4,
-            critic_lr: 1e-3,
-            adam_beta1: 0.9,
-            adam_beta2: 0.999,
-            adam_eps: 1e-8,
-            gamma: 0.99,
-            tau: 0.001,
-            batch_size: 64,
-            replay_capacity: 1_000_000,
-            warmup_steps: 1_000,
-            noise: NoiseParams::default(),
+        impl $name {
+            /// The fields shared with DDPG, as [`DdpgParams`](crate::DdpgParams).
+            pub fn shared(&self) -> $crate::DdpgParams {
+                $crate::DdpgParams {
+                    hidden: self.hidden.clone(),
+                    actor_lr: self.actor_lr,
+                    critic_lr: self.critic_lr,
+                    adam_beta1: self.adam_beta1,
+                    adam_beta2: self.adam_beta2,
+                    adam_eps: self.adam_eps,
+                    gamma: self.gamma,
+                    tau: self.tau,
+                    batch_size: self.batch_size,
+                    replay_capacity: self.replay_capacity,
+                    warmup_steps: self.warmup_steps,
+                    noise: self.noise.clone(),
+                }
+            }
         }
-    }
+    };
+    (@struct $(#[$doc:meta])* $name:ident { $($(#[$fdoc:meta])* $field:ident: $ty:ty = $default:expr,)* }) => {
+        $(#[$doc])*
+        #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+        #[serde(deny_unknown_fields, default)]
+        pub struct $name {
+            /// Hidden layer widths of the actor and of each critic (default [64, 64]).
+            pub hidden: Vec<usize>,
+            /// Actor Adam learning rate (default 1e-4).
+            pub actor_lr: f32,
+            /// Adam learning rate of each critic (default 1e-3).
+            pub critic_lr: f32,
+            /// Adam β1 (default 0.9).
+            pub adam_beta1: f32,
+            /// Adam β2 (default 0.999).
+            pub adam_beta2: f32,
+            /// Adam ε (default 1e-8).
+            pub adam_eps: f32,
+            /// Discount γ (default 0.99).
+            pub gamma: f32,
+            /// Soft target update rate τ (default 0.001).
+            pub tau: f32,
+            /// Mini-batch size (default 64).
+            pub batch_size: usize,
+            /// Replay buffer capacity (default 1,000,000).
+            pub replay_capacity: usize,
+            /// Explore steps with uniform random actions before learning starts (default 1,000).
+            pub warmup_steps: u64,
+            /// Exploration noise (default Gaussian σ 0.1).
+            pub noise: $crate::NoiseParams,
+            $($(#[$fdoc])* pub $field: $ty,)*
+        }
+
+        impl Default for $name {
+            fn default() -> Self {
+                Self {
+                    hidden: vec![64, 64],
+                    actor_lr: 1e-4,
+                    critic_lr: 1e-3,
+                    adam_beta1: 0.9,
+                    adam_beta2: 0.999,
+                    adam_eps: 1e-8,
+                    gamma: 0.99,
+                    tau: 0.001,
+                    batch_size: 64,
+                    replay_capacity: 1_000_000,
+                    warmup_steps: 1_000,
+                    noise: $crate::NoiseParams::default(),
+                    $($field: $default,)*
+                }
+            }
+        }
+
+        impl $name {
+            $crate::params::setter!(hidden: Vec<usize>);
+            $crate::params::setter!(actor_lr: f32);
+            $crate::params::setter!(critic_lr: f32);
+            $crate::params::setter!(adam_beta1: f32);
+            $crate::params::setter!(adam_beta2: f32);
+            $crate::params::setter!(adam_eps: f32);
+            $crate::params::setter!(gamma: f32);
+            $crate::params::setter!(tau: f32);
+            $crate::params::setter!(batch_size: usize);
+            $crate::params::setter!(replay_capacity: usize);
+            $crate::params::setter!(warmup_steps: u64);
+            $crate::params::setter!(noise: $crate::NoiseParams);
+            $($crate::params::setter!($field: $ty);)*
+        }
+    };
 }
+pub(crate) use actor_critic_params;
+
+actor_critic_params!(
+    /// DDPG hyper-parameters as written in a config file (unchecked; defaults = docs/DESIGN.md §4).
+    DdpgParams {}
+);
 
 /// `pub struct $valid($params)`: parameters that passed their check, readable through `params()`
 /// and `Deref`.
@@ -124,6 +183,14 @@ pub(crate) use valid_params;
 
 valid_params!(DdpgValidParams, DdpgParams);
 
+impl DdpgValidParams {
+    /// The shared fields of TD3 parameters, which [`crate::Td3Params::check`] checked as
+    /// [`DdpgParams::check`] does.
+    pub(crate) fn shared_of(p: &crate::Td3ValidParams) -> Self {
+        Self(p.shared())
+    }
+}
+
 /// A builder-style setter `fn $name(self, v) -> Self`.
 macro_rules! setter {
     ($name:ident: $ty:ty) => {
@@ -137,19 +204,6 @@ macro_rules! setter {
 pub(crate) use setter;
 
 impl DdpgParams {
-    setter!(hidden: Vec<usize>);
-    setter!(actor_lr: f32);
-    setter!(critic_lr: f32);
-    setter!(adam_beta1: f32);
-    setter!(adam_beta2: f32);
-    setter!(adam_eps: f32);
-    setter!(gamma: f32);
-    setter!(tau: f32);
-    setter!(batch_size: usize);
-    setter!(replay_capacity: usize);
-    setter!(warmup_steps: u64);
-    setter!(noise: NoiseParams);
-
     /// Checks every value (NaN fails every range).
     ///
     /// # Errors

@@ -1,113 +1,29 @@
 //! TD3 hyper-parameters: the unchecked serde struct and its checked form.
 
-use serde::{Deserialize, Serialize};
-
 use crate::error::ParamsError;
-use crate::params::{DdpgParams, NoiseParams};
+use crate::params::{actor_critic_params, valid_params};
 
-/// TD3 hyper-parameters as written in a config file (unchecked). The fields shared with
-/// [`DdpgParams`] have its names, ranges and defaults (docs/DESIGN.md §4), so switching a config from
-/// DDPG to TD3 changes only the algorithm; `policy_delay`, `target_noise` and `target_noise_clip`
-/// default to Fujimoto et al.'s values (2, 0.2, 0.5).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Td3Params {
-    /// Hidden layer widths of the actor and of both critics (default [64, 64]).
-    pub hidden: Vec<usize>,
-    /// Actor Adam learning rate (default 1e-4).
-    pub actor_lr: f32,
-    /// Adam learning rate of each critic (default 1e-3).
-    pub critic_lr: f32,
-    /// Adam β1 (default 0.9).
-    pub adam_beta1: f32,
-    /// Adam β2 (default 0.999).
-    pub adam_beta2: f32,
-    /// Adam ε (default 1e-8).
-    pub adam_eps: f32,
-    /// Discount γ (default 0.99).
-    pub gamma: f32,
-    /// Soft target update rate τ (default 0.001).
-    pub tau: f32,
-    /// Mini-batch size (default 64).
-    pub batch_size: usize,
-    /// Replay buffer capacity (default 1,000,000).
-    pub replay_capacity: usize,
-    /// Explore steps with uniform random actions before learning starts (default 1,000).
-    pub warmup_steps: u64,
-    /// Exploration noise (default Gaussian σ 0.1).
-    pub noise: NoiseParams,
-    /// The actor and all three targets are updated on every `policy_delay`-th update (the 2nd,
-    /// 4th, … for 2); the critics at every update (default 2).
-    pub policy_delay: u64,
-    /// σ̃ of the target policy smoothing noise N(0, σ̃²) added to μ'(s') (default 0.2).
-    pub target_noise: f64,
-    /// The smoothing noise is clipped to [−c, c] with c = `target_noise_clip` (default 0.5).
-    pub target_noise_clip: f64,
-}
-
-impl Default for Td3Params {
-    fn default() -> Self {
-        let d = DdpgParams::default();
-        Self {
-            hidden: d.hidden,
-            actor_lr: d.actor_lr,
-            critic_lr: d.critic_lr,
-            adam_beta1: d.adam_beta1,
-            adam_beta2: d.adam_beta2,
-            adam_eps: d.adam_eps,
-            gamma: d.gamma,
-            tau: d.tau,
-            batch_size: d.batch_size,
-            replay_capacity: d.replay_capacity,
-            warmup_steps: d.warmup_steps,
-            noise: d.noise,
-            policy_delay: 2,
-            target_noise: 0.2,
-            target_noise_clip: 0.5,
-        }
+actor_critic_params!(
+    /// TD3 hyper-parameters as written in a config file (unchecked). The fields shared with
+    /// [`DdpgParams`](crate::DdpgParams) have its names, ranges and defaults (docs/DESIGN.md §4), so
+    /// switching a config from DDPG to TD3 changes only the algorithm; `policy_delay`,
+    /// `target_noise` and `target_noise_clip` default to Fujimoto et al.'s values (2, 0.2, 0.5).
+    Td3Params {
+        /// The actor and all three targets are updated on every `policy_delay`-th update (the 2nd,
+        /// 4th, … for 2); the critics at every update (default 2).
+        policy_delay: u64 = 2,
+        /// σ̃ of the target policy smoothing noise N(0, σ̃²) added to μ'(s') (default 0.2).
+        target_noise: f64 = 0.2,
+        /// The smoothing noise is clipped to [−c, c] with c = `target_noise_clip` (default 0.5).
+        target_noise_clip: f64 = 0.5,
     }
-}
+);
 
-crate::params::valid_params!(Td3ValidParams, Td3Params);
-use crate::params::setter;
+valid_params!(Td3ValidParams, Td3Params);
 
 impl Td3Params {
-    setter!(hidden: Vec<usize>);
-    setter!(actor_lr: f32);
-    setter!(critic_lr: f32);
-    setter!(adam_beta1: f32);
-    setter!(adam_beta2: f32);
-    setter!(adam_eps: f32);
-    setter!(gamma: f32);
-    setter!(tau: f32);
-    setter!(batch_size: usize);
-    setter!(replay_capacity: usize);
-    setter!(warmup_steps: u64);
-    setter!(noise: NoiseParams);
-    setter!(policy_delay: u64);
-    setter!(target_noise: f64);
-    setter!(target_noise_clip: f64);
-
-    /// The fields shared with DDPG, as [`DdpgParams`].
-    pub fn shared(&self) -> DdpgParams {
-        DdpgParams {
-            hidden: self.hidden.clone(),
-            actor_lr: self.actor_lr,
-            critic_lr: self.critic_lr,
-            adam_beta1: self.adam_beta1,
-            adam_beta2: self.adam_beta2,
-            adam_eps: self.adam_eps,
-            gamma: self.gamma,
-            tau: self.tau,
-            batch_size: self.batch_size,
-            replay_capacity: self.replay_capacity,
-            warmup_steps: self.warmup_steps,
-            noise: self.noise.clone(),
-        }
-    }
-
     /// Checks every value (NaN fails every range): the shared fields exactly as
-    /// [`DdpgParams::check`], then `policy_delay`, `target_noise`, `target_noise_clip`.
+    /// [`DdpgParams::check`](crate::DdpgParams::check), then `policy_delay`, `target_noise`, `target_noise_clip`.
     ///
     /// # Errors
     /// The first invalid field, as a [`ParamsError`] naming it, its allowed range and its value.
@@ -130,6 +46,7 @@ impl Td3Params {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::params::{DdpgParams, NoiseParams};
 
     fn err(p: Td3Params) -> ParamsError {
         p.check().unwrap_err()
