@@ -1,5 +1,6 @@
 //! End-to-end tests of the artpilot workspace (one binary).
 
+mod checkpoints;
 mod configs;
 mod examples;
 mod experiment;

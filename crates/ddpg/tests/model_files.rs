@@ -9,6 +9,9 @@ use rl_core::io::{Damage, checksum_path};
 use rl_core::rng::stream;
 use rl_core::{Agent, Mode};
 
+/// A case: the file, what the error must say, how the file is damaged.
+type Case = (&'static str, &'static str, fn(&mut Vec<u8>));
+
 fn tmpdir(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("ddpg-model-files-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -55,7 +58,7 @@ fn saved_models_carry_a_checksum_beside_each_file() {
 fn a_damaged_model_file_is_reported_and_nothing_is_loaded() {
     let dir = tmpdir("damaged");
     ddpg(1).save_model(&dir).unwrap();
-    let cases: [(&str, &str, fn(&mut Vec<u8>)); 4] = [
+    let cases: [Case; 4] = [
         (WEIGHTS_FILE, "checksum mismatch", |b| {
             let mid = b.len() / 2;
             b[mid] ^= 0x40;

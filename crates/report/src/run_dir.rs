@@ -15,8 +15,19 @@ pub const RUN_INFO: &str = "run.json";
 pub const RESULT_FILE: &str = "result.json";
 /// The file in which a run that failed keeps its error (removed once it finishes).
 pub const ERROR_FILE: &str = "error.txt";
-/// The checkpoint of an unfinished run (removed once it finishes).
+/// The newest checkpoint of an unfinished run (removed once it finishes).
 pub const CHECKPOINT: &str = "checkpoint.bin";
+/// The checkpoint before the newest, kept so that a run whose newest checkpoint is damaged
+/// resumes from it (removed once the run finishes).
+pub const PREVIOUS_CHECKPOINT: &str = "checkpoint.prev.bin";
+/// Where a damaged newest checkpoint is moved when a run resumes from the previous one (removed
+/// once the run finishes).
+pub const DAMAGED_CHECKPOINT: &str = "checkpoint.damaged.bin";
+
+/// Whether the run in `dir` has a checkpoint to resume from: the newest or the previous one.
+pub fn has_checkpoint(dir: &Path) -> bool {
+    dir.join(CHECKPOINT).is_file() || dir.join(PREVIOUS_CHECKPOINT).is_file()
+}
 
 /// What one run does (all numbers already resolved from the experiment).
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -352,7 +363,8 @@ pub fn summary<'a>(states: impl IntoIterator<Item = &'a RunState>) -> String {
     )
 }
 
-/// The state of the run in `run`; `checkpoint_step` reads the step of its checkpoint.
+/// The state of the run in `run`; `checkpoint_step` reads the step of its checkpoint (it is given
+/// the path of the newest, [`CHECKPOINT`], also when only the previous one is left).
 ///
 /// # Errors
 /// `checkpoint_step`'s.
@@ -365,7 +377,7 @@ pub fn run_state<E>(run: &Path, checkpoint_step: impl Fn(&Path) -> Result<u64, E
         let last = text.lines().rev().find(|l| !l.trim().is_empty()).unwrap_or("").to_string();
         return Ok(RunState::Failed(last));
     }
-    if run.join(CHECKPOINT).is_file() {
+    if has_checkpoint(run) {
         return Ok(RunState::Checkpoint(checkpoint_step(&run.join(CHECKPOINT))?));
     }
     Ok(if run.join(RUN_INFO).is_file() { RunState::Started } else { RunState::NotStarted })

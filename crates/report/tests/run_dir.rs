@@ -53,6 +53,10 @@ fn the_state_of_a_run_comes_from_its_files() {
     assert_eq!(state(), RunState::NotStarted);
     std::fs::write(run.join(RUN_INFO), "{}").unwrap();
     assert_eq!(state(), RunState::Started);
+    // Only the previous checkpoint (a crash between the two renames of a checkpoint write).
+    std::fs::write(run.join(run_dir::PREVIOUS_CHECKPOINT), "").unwrap();
+    assert!(run_dir::has_checkpoint(&run));
+    assert_eq!(state(), RunState::Checkpoint(4000));
     std::fs::write(run.join(CHECKPOINT), "").unwrap();
     assert_eq!(state(), RunState::Checkpoint(4000));
     let inner = std::io::Error::other("disk full");

@@ -33,6 +33,10 @@ pub enum RunnerError {
     /// A checkpoint or saved model could not be written or read (where; the error).
     #[error("{0}: {1}")]
     Persist(String, rl_core::PersistError),
+    /// A checkpoint or saved model is damaged: its path, what is wrong and what to do. Nothing of
+    /// it was used.
+    #[error(transparent)]
+    Damaged(#[from] rl_core::io::DamagedFile),
     /// The environment failed, and so did the checkpoint written after it.
     #[error("{error}; and the checkpoint failed: {checkpoint}")]
     CheckpointAfter {

@@ -9,7 +9,10 @@ use crate::metrics;
 use crate::train::{Outcome, Run, RunPlan};
 use crate::{Experiment, RunnerError, ValidExperiment};
 use report::json::{read_json, write_json};
-pub use report::run_dir::{CHECKPOINT, ERROR_FILE, RESULT_FILE, RUN_INFO, RunResult};
+pub use report::run_dir::{
+    CHECKPOINT, DAMAGED_CHECKPOINT, ERROR_FILE, PREVIOUS_CHECKPOINT, RESULT_FILE, RUN_INFO, RunResult,
+    has_checkpoint,
+};
 
 /// Options of [`run_experiment`].
 #[derive(Debug)]
@@ -103,7 +106,8 @@ pub fn read_run_info(dir: &Path) -> Result<RunInfo, RunnerError> {
     Ok(info)
 }
 
-/// Executes one run to its end (or to a stop): resume or skip as the directory says.
+/// Executes one run to its end (or to a stop): resume or skip as the directory says. `note` gets
+/// what the user should hear of (a damaged checkpoint, and the one the run resumed from instead).
 ///
 /// # Errors
 /// A component failure, I/O, or a directory of another configuration.
@@ -112,9 +116,10 @@ pub fn execute_run(
     plan: RunPlan,
     opts: &RunOptions<'_>,
     progress: &dyn Fn(u64),
+    note: &dyn Fn(&str),
 ) -> Result<RunStatus, RunnerError> {
     let dir = plan.dir.clone();
-    let r = execute(valid, plan, opts, progress);
+    let r = execute(valid, plan, opts, progress, note);
     // A failure is kept beside the run (`artpilot status` shows it) until the run finishes.
     match &r {
         Err(e) if dir.join(RUN_INFO).is_file() && !matches!(e, RunnerError::RunDir { .. }) => {
@@ -131,6 +136,7 @@ fn execute(
     plan: RunPlan,
     opts: &RunOptions<'_>,
     progress: &dyn Fn(u64),
+    note: &dyn Fn(&str),
 ) -> Result<RunStatus, RunnerError> {
     let dir = plan.dir.clone();
     if let Some(done) = RunResult::read(&dir)? {
@@ -145,7 +151,7 @@ fn execute(
     }
     // Environments built from here on (real TORCS) log their server's output into this run.
     rl_core::experiment::set_run_dir(Some(dir.clone()));
-    let mut run = if dir.join(CHECKPOINT).exists() {
+    let mut run = if has_checkpoint(&dir) {
         if !opts.resume {
             return Err(RunnerError::RunDir {
                 path: dir,
@@ -153,7 +159,7 @@ fn execute(
                     .into(),
             });
         }
-        Run::resume(plan.clone(), valid)?
+        Run::resume_noting(plan.clone(), valid, note)?
     } else {
         std::fs::create_dir_all(&dir).map_err(|e| RunnerError::io(&dir, e))?;
         Run::new(plan.clone(), valid)?
@@ -176,8 +182,13 @@ fn execute(
         wall_seconds: last.map_or(0.0, |r| r.wall_seconds),
     }
     .write()?;
-    let ck = dir.join(CHECKPOINT);
-    std::fs::remove_file(&ck).map_err(|e| RunnerError::io(&ck, e))?;
+    for name in [CHECKPOINT, PREVIOUS_CHECKPOINT, DAMAGED_CHECKPOINT] {
+        let ck = dir.join(name);
+        match std::fs::remove_file(&ck) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(RunnerError::io(&ck, e)),
+            _ => {}
+        }
+    }
     Ok(RunStatus::Finished)
 }
 
@@ -241,7 +252,7 @@ pub fn run_experiments(
     if !opts.resume {
         let unfinished: Vec<String> = all
             .iter()
-            .filter(|(_, _, p)| p.dir.join(CHECKPOINT).exists() && !p.dir.join(RESULT_FILE).exists())
+            .filter(|(_, _, p)| has_checkpoint(&p.dir) && !p.dir.join(RESULT_FILE).exists())
             .map(|(_, _, p)| p.dir.display().to_string())
             .collect();
         if !unfinished.is_empty() {
@@ -261,7 +272,9 @@ pub fn run_experiments(
         rl_core::experiment::set_job(worker);
         let (_, e, plan) = all[i].clone();
         let run_dir = plan.dir.clone();
-        let r = execute_run(exps[e], plan, opts, &|step| bar.set(step));
+        // Always shown, also with --quiet: above the bars, or as a line of its own.
+        let note = |text: &str| if opts.progress { bar.line(text) } else { eprintln!("{text}") };
+        let r = execute_run(exps[e], plan, opts, &|step| bar.set(step), &note);
         if let Ok(RunStatus::Finished) = &r
             && let Ok(Some(res)) = RunResult::read(&run_dir)
         {

@@ -20,7 +20,7 @@ pub mod train;
 pub use report::files as metrics;
 
 pub use check::ValidExperiment;
-pub use checkpoint::{CHECKPOINT, checkpoint_step};
+pub use checkpoint::{CHECKPOINT, DAMAGED_CHECKPOINT, PREVIOUS_CHECKPOINT, checkpoint_step};
 pub use config::{
     ArmConfig, ArmKind, ClustererConfig, EvalConfig, Experiment, Overrides, ReportConfig, TrainConfig,
 };

@@ -49,7 +49,8 @@ impl Run {
         Ok(())
     }
 
-    /// Saves the trained model: `dir/agent/` (Agent::save) and `dir/clusterer.bin` (its state).
+    /// Saves the trained model: `dir/agent/` (Agent::save) and `dir/clusterer.bin` (its state, with
+    /// a checksum: `rl_core::io::write_verified_with`).
     ///
     /// # Errors
     /// I/O or component failures.
@@ -64,7 +65,7 @@ impl Run {
             .map_err(|source| ComponentError::Agent(format!("saving {}", dir.display()), source))?;
         if let Some(c) = &self.clusterer {
             let path = tmp.join("clusterer.bin");
-            rl_core::io::write_atomic_with(&path, |w| c.save_state(w))
+            rl_core::io::write_verified_with(&path, None, |w| c.save_state(w))
                 .map_err(|source| RunnerError::Persist(format!("saving {}", path.display()), source))?;
         }
         if dir.exists() {
@@ -77,10 +78,12 @@ impl Run {
 /// A saved model loaded into fresh components: the agent and the clusterer (if the arm has one).
 pub type LoadedModel = (Box<dyn Agent>, Option<Box<dyn Clusterer>>);
 
-/// Loads a model saved by [`Run::save_model`] into fresh components of arm `arm`.
+/// Loads a model saved by [`Run::save_model`] into fresh components of arm `arm`; each file is
+/// verified first (a `clusterer.bin` saved before checksums is read unverified).
 ///
 /// # Errors
-/// Missing files or components that do not match.
+/// Missing files or components that do not match; a damaged file ([`RunnerError::Damaged`] for
+/// `clusterer.bin`, the agent's own error for its files), naming it, what is wrong and what to do.
 pub fn load_model(
     factory: &dyn Factory,
     arm: usize,
@@ -96,9 +99,19 @@ pub fn load_model(
         .map_err(|source| ComponentError::Agent(format!("loading {}", dir.display()), source))?;
     if let Some(c) = clusterer.as_mut() {
         let path = dir.join("clusterer.bin");
-        let f = std::fs::File::open(&path).map_err(|e| RunnerError::io(&path, e))?;
-        let ctx = format!("loading {}", path.display());
-        c.load_state(&mut std::io::BufReader::new(f)).map_err(|source| RunnerError::Persist(ctx, source))?;
+        let advice = "this model cannot be used: delete the run directory that holds it and run it again to \
+                      train it again";
+        let mut r = rl_core::io::open_verified(&path).map_err(|e| match e.advice(advice) {
+            rl_core::io::VerifyError::Damaged(d) => RunnerError::Damaged(d),
+            rl_core::io::VerifyError::Io { path, source } => RunnerError::io(path, source),
+            e => RunnerError::io(&path, std::io::Error::other(e)),
+        })?;
+        c.load_state(&mut r).map_err(|source| match source {
+            rl_core::PersistError::Io(_) | rl_core::PersistError::Format { .. } if !r.checksummed() => {
+                RunnerError::Damaged(r.unverified_damage(&source).advice(advice))
+            }
+            source => RunnerError::Persist(format!("loading {}", path.display()), source),
+        })?;
     }
     Ok((agent, clusterer))
 }

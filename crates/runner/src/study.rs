@@ -62,7 +62,7 @@ impl Study {
         let valid = &self.experiments[*i];
         crate::experiment::prepare(valid)?;
         let opts = crate::RunOptions { resume: true, ..*opts };
-        crate::experiment::execute_run(valid, plan.clone(), &opts, &|_| {})
+        crate::experiment::execute_run(valid, plan.clone(), &opts, &|_| {}, &|text| eprintln!("{text}"))
     }
 
     /// Writes what a report needs before any run: the sweep's spec, and each experiment's
