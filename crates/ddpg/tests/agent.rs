@@ -3,16 +3,14 @@
 
 #[path = "support/common.rs"]
 mod common;
+#[path = "support/toy.rs"]
+mod toy;
 
 use common::*;
-use ddpg::{Adam, Ddpg, DdpgError, DdpgParams, Mlp, NoiseParams, bellman_targets, standard_normal};
-use rand::RngExt;
-use rl_core::rng::{RlRng, stream};
-use rl_core::{Agent, AgentError, Mode, Persist, Transition, UpdateStats};
-
-fn bits(v: &[f32]) -> Vec<u32> {
-    v.iter().map(|x| x.to_bits()).collect()
-}
+use ddpg::{Adam, Ddpg, DdpgError, DdpgParams, Mlp, NoiseParams, bellman_targets};
+use rl_core::rng::stream;
+use rl_core::{Agent, AgentError, Mode, Transition};
+use toy::*;
 
 fn agent(p: DdpgParams, s: usize, a: usize, seed: u64) -> Ddpg {
     Ddpg::new(p.check().unwrap(), s, a, &mut stream(seed, "init")).unwrap()
@@ -20,43 +18,6 @@ fn agent(p: DdpgParams, s: usize, a: usize, seed: u64) -> Ddpg {
 
 fn small() -> DdpgParams {
     DdpgParams::default().hidden(vec![16, 12]).batch_size(8).replay_capacity(100).warmup_steps(10)
-}
-
-/// A toy environment step driven by `rng` (so runs are repeatable): s' = clip(s + a), r = −|s'|.
-fn toy_step(s: &[f32], a: &[f32]) -> (Vec<f32>, f32, bool) {
-    let next: Vec<f32> =
-        s.iter().enumerate().map(|(i, &x)| (x + 0.3 * a[i % a.len()]).clamp(-2.0, 2.0)).collect();
-    let r = -next.iter().map(|x| x.abs()).sum::<f32>();
-    let term = next[0].abs() >= 2.0;
-    (next, r, term)
-}
-
-/// Runs `n` act/step/observe/update cycles, recording bits of every action and loss.
-fn run(agent: &mut Ddpg, state: &mut Vec<f32>, rngs: &mut (RlRng, RlRng), n: usize, log: &mut Vec<u64>) {
-    for _ in 0..n {
-        let a = agent.act(state, Mode::Explore, &mut rngs.0).unwrap();
-        let (next, r, term) = toy_step(state, &a);
-        agent
-            .observe(Transition {
-                state,
-                action: &a,
-                reward: f64::from(r),
-                next_state: &next,
-                terminated: term,
-            })
-            .unwrap();
-        log.extend(a.iter().map(|x| u64::from(x.to_bits())));
-        if let Some(UpdateStats { q_loss, policy_loss, .. }) = agent.update(&mut rngs.1).unwrap() {
-            log.push(q_loss.to_bits());
-            log.push(policy_loss.expect("DDPG trains its actor at every update").to_bits());
-        }
-        if term {
-            agent.begin_episode();
-            *state = vec![0.1; state.len()];
-        } else {
-            *state = next;
-        }
-    }
 }
 
 #[test]
@@ -120,19 +81,11 @@ fn warm_up_is_uniform_random_then_noisy_policy() {
     let mut rng = stream(2, "noise");
     let s = [0.2f32, -0.1, 0.4];
     for k in 0..10 {
-        let mut check = rng.clone();
+        let want = warmup_action(&rng, 2);
         let a = ag.act(&s, Mode::Explore, &mut rng).unwrap();
-        let want: Vec<f32> = (0..2).map(|_| 2.0 * check.random::<f32>() - 1.0).collect();
         assert_eq!(a, want, "warm-up step {k}");
         let (next, r, term) = toy_step(&s, &a);
-        ag.observe(Transition {
-            state: &s,
-            action: &a,
-            reward: f64::from(r),
-            next_state: &next,
-            terminated: term,
-        })
-        .unwrap();
+        ag.observe(tr(&s, &a, r, &next, term)).unwrap();
         if k < 9 {
             assert!(ag.update(&mut stream(3, "replay")).unwrap().is_none());
         }
@@ -144,10 +97,8 @@ fn warm_up_is_uniform_random_then_noisy_policy() {
     let mut mu = [0.0f32; 2];
     ag.policy_batch(&s, &mut mu).unwrap();
     assert_eq!(ag.act(&s, Mode::Greedy, &mut rng).unwrap(), mu.to_vec());
-    let mut check = rng.clone();
+    let want = noisy_action(&mu, 0.3, &rng);
     let a = ag.act(&s, Mode::Explore, &mut rng).unwrap();
-    let want: Vec<f32> =
-        mu.iter().map(|&m| (m + (0.3 * standard_normal(&mut check)) as f32).clamp(-1.0, 1.0)).collect();
     assert_eq!(a, want);
 }
 
@@ -175,66 +126,29 @@ fn targets_start_equal_and_follow_the_soft_update() {
 
 #[test]
 fn same_seed_gives_bit_identical_runs() {
-    let go = || {
-        let mut ag = agent(small(), 3, 2, 9);
-        let mut log = Vec::new();
-        run(&mut ag, &mut vec![0.1; 3], &mut (stream(9, "n"), stream(9, "r")), 60, &mut log);
-        (log, bits(ag.actor().params()), bits(ag.critic_target().params()))
-    };
-    let (a, b) = (go(), go());
-    assert!(a.0.len() > 60 * 2 + 50 * 2 - 1);
-    assert_eq!(a, b);
+    let fingerprint = |ag: &Ddpg| (bits(ag.actor().params()), bits(ag.critic_target().params()));
+    let len = run_twice(|| agent(small(), 3, 2, 9), fingerprint);
+    assert!(len > 60 * 2 + 50 * 2 - 1);
 }
 
 #[test]
 fn save_state_load_state_continues_bit_identically() {
-    for noise in [
-        NoiseParams::Gaussian { sigma: 0.2 },
-        NoiseParams::OrnsteinUhlenbeck { theta: 0.15, sigma: 0.2, dt: 1.0 },
-    ] {
+    for noise in noises() {
         let p = small().noise(noise).replay_capacity(30);
-        // Uninterrupted: 80 steps.
-        let mut whole = agent(p.clone(), 3, 2, 7);
-        let mut state = vec![0.1; 3];
-        let mut rngs = (stream(7, "n"), stream(7, "r"));
-        let mut log_whole = Vec::new();
-        run(&mut whole, &mut state, &mut rngs, 80, &mut log_whole);
-        // 45 steps (replay wrapped), checkpoint, a fresh agent (other init) restores and runs 35 more.
-        let mut first = agent(p.clone(), 3, 2, 7);
-        let mut state = vec![0.1; 3];
-        let mut rngs = (stream(7, "n"), stream(7, "r"));
-        let mut log = Vec::new();
-        run(&mut first, &mut state, &mut rngs, 45, &mut log);
-        let mut bytes = Vec::new();
-        first.save_state(&mut bytes).unwrap();
-        drop(first);
-        let mut second = agent(p.clone(), 3, 2, 99);
-        second.load_state(&mut bytes.as_slice()).unwrap();
-        run(&mut second, &mut state, &mut rngs, 35, &mut log);
-        assert_eq!(log, log_whole);
+        // 80 steps uninterrupted; 45 steps (replay wrapped), checkpoint, a fresh agent (other init)
+        // restores and runs 35 more.
+        let (whole, second, bytes) = resume(|seed| agent(p.clone(), 3, 2, seed), 45, 80, |_| {});
         assert_eq!(bits(second.critic().params()), bits(whole.critic().params()));
         assert_eq!(bits(second.actor_target().params()), bits(whole.actor_target().params()));
         // A state of another shape is refused.
-        let mut other = agent(p.hidden(vec![16, 13]), 3, 2, 7);
-        assert!(other.load_state(&mut bytes.as_slice()).is_err());
-        assert!(other.load_state(&mut &bytes[..bytes.len() - 3]).is_err());
+        assert_refuses(&mut agent(p.hidden(vec![16, 13]), 3, 2, 7), &bytes);
     }
-}
-
-fn tmpdir(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("ddpg-test-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
 }
 
 #[test]
 fn model_files_are_safetensors_with_torch_layout() {
     let mut ag = agent(small(), 3, 2, 3);
-    let mut state = vec![0.1; 3];
-    run(&mut ag, &mut state, &mut (stream(3, "n"), stream(3, "r")), 20, &mut Vec::new());
-    let dir = tmpdir("model");
-    ag.save(&dir).unwrap();
-    let bytes = std::fs::read(dir.join(ddpg::WEIGHTS_FILE)).unwrap();
+    let (dir, bytes) = trained_and_saved(&mut ag, "model");
     // Header: u64 little-endian length, then JSON.
     let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
     let header: serde_json::Value = serde_json::from_slice(&bytes[8..8 + n]).unwrap();
@@ -244,15 +158,8 @@ fn model_files_are_safetensors_with_torch_layout() {
     let st = safetensors::SafeTensors::deserialize(&bytes).unwrap();
     let w = st.tensor("actor.1.weight").unwrap();
     assert_eq!(w.shape(), &[12, 16]);
-    let vals: Vec<f32> =
-        w.data().chunks_exact(4).map(|b| f32::from_le_bytes(b.try_into().unwrap())).collect();
-    let ours = &ag.actor().params()[ag.actor().weight_range(1)];
-    for o in 0..12 {
-        for i in 0..16 {
-            // Row-major [out, in] in the file; column-major out × in in memory.
-            assert_eq!(vals[o * 16 + i], ours[o + i * 12]);
-        }
-    }
+    // Row-major [out, in] in the file; column-major out × in in memory.
+    assert_eq!(f32s(w.data()), torch_weights(ag.actor(), 1));
     let meta: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join(ddpg::METADATA_FILE)).unwrap()).unwrap();
     assert_eq!(meta["format_version"], 1);
@@ -261,9 +168,7 @@ fn model_files_are_safetensors_with_torch_layout() {
     // A fresh agent loads the model and acts the same.
     let mut fresh = agent(small(), 3, 2, 4);
     fresh.load(&dir).unwrap();
-    let s = [0.3f32, 0.1, -0.5];
-    let mut rng = stream(0, "x");
-    assert_eq!(fresh.act(&s, Mode::Greedy, &mut rng).unwrap(), ag.act(&s, Mode::Greedy, &mut rng).unwrap());
+    assert_acts_alike(&mut fresh, &mut ag);
     assert_eq!(fresh.critic(), ag.critic());
     assert_eq!(fresh.critic_target(), ag.critic());
     // Other shapes and versions are refused.
@@ -279,35 +184,13 @@ fn model_files_are_safetensors_with_torch_layout() {
 
 /// Rewrites the critic's weights in a saved model with `f(layer, old)` and loads it back.
 fn poison_critic(ag: &mut Ddpg, name: &str, f: impl Fn(usize, f32) -> f32) {
-    // One directory per test: tests run in parallel threads of one process.
-    let dir = tmpdir(name);
-    ag.save_model(&dir).unwrap();
-    let bytes = std::fs::read(dir.join(ddpg::WEIGHTS_FILE)).unwrap();
-    let st = safetensors::SafeTensors::deserialize(&bytes).unwrap();
-    let mut owned: Vec<(String, Vec<usize>, Vec<u8>)> = Vec::new();
-    for (name, t) in st.tensors() {
-        let layer: usize = name.split('.').nth(1).unwrap().parse().unwrap();
-        let data: Vec<u8> = if name.starts_with("critic") && name.ends_with("weight") {
-            t.data()
-                .chunks_exact(4)
-                .flat_map(|b| f(layer, f32::from_le_bytes(b.try_into().unwrap())).to_le_bytes())
-                .collect()
-        } else {
-            t.data().to_vec()
-        };
-        owned.push((name, t.shape().to_vec(), data));
-    }
-    let views: Vec<(String, safetensors::tensor::TensorView<'_>)> = owned
-        .iter()
-        .map(|(n, s, d)| {
-            (n.clone(), safetensors::tensor::TensorView::new(safetensors::Dtype::F32, s.clone(), d).unwrap())
-        })
-        .collect();
-    // Edited on purpose: with its checksum, so it is not taken for damage.
-    let st = safetensors::serialize(views, None).unwrap();
-    rl_core::io::write_atomic_checked(&dir.join(ddpg::WEIGHTS_FILE), &st).unwrap();
-    ag.load_model(&dir).unwrap();
-    std::fs::remove_dir_all(&dir).unwrap();
+    edit_model(ag, name, |tensor, values| {
+        if !(tensor.starts_with("critic") && tensor.ends_with("weight")) {
+            return values;
+        }
+        let layer: usize = tensor.split('.').nth(1).unwrap().parse().unwrap();
+        values.into_iter().map(|w| f(layer, w)).collect()
+    });
 }
 
 fn filled(seed: u64) -> Ddpg {
@@ -346,14 +229,7 @@ fn non_finite_gradient_is_named_by_net_and_layer() {
 fn malformed_inputs_are_errors() {
     let mut ag = agent(small(), 3, 2, 1);
     let mut rng = stream(0, "x");
-    assert!(matches!(
-        ag.act(&[0.0, 0.0], Mode::Greedy, &mut rng),
-        Err(AgentError::Length(rl_core::LengthError { what: "state", got: 2, expected: 3 }))
-    ));
-    assert!(matches!(
-        ag.act(&[0.0, f32::NAN, 0.0], Mode::Explore, &mut rng),
-        Err(AgentError::NonFinite(rl_core::NonFiniteError { what: "state", index: 1, .. }))
-    ));
+    assert_refuses_bad_states(&mut ag, f32::NAN);
     let t = Transition {
         state: &[0.0; 3],
         action: &[0.0, 2.0],
@@ -401,13 +277,12 @@ fn initialisation_follows_ddpg_bounds() {
 
 #[test]
 fn public_types_are_send_and_sync() {
-    fn is<T: Send + Sync>() {}
-    is::<Ddpg>();
-    is::<Mlp>();
-    is::<ddpg::MlpWorkspace>();
-    is::<ddpg::ReplayBuffer>();
-    is::<DdpgError>();
-    is::<ddpg::ParamsError>();
+    is_send_sync::<Ddpg>();
+    is_send_sync::<Mlp>();
+    is_send_sync::<ddpg::MlpWorkspace>();
+    is_send_sync::<ddpg::ReplayBuffer>();
+    is_send_sync::<DdpgError>();
+    is_send_sync::<ddpg::ParamsError>();
 }
 
 #[test]

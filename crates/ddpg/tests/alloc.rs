@@ -8,7 +8,7 @@ use ddpg::{Ddpg, DdpgParams, Td3, Td3Params};
 use rand::RngExt;
 use rl_core::rng::RlRng;
 use rl_core::rng::stream;
-use rl_core::{Agent, Transition};
+use rl_core::{Agent, Mode, Transition};
 
 struct Counting;
 
@@ -65,37 +65,24 @@ fn fill(agent: &mut dyn Agent, rng: &mut RlRng) {
 
 const SHAPES: [(usize, usize, [usize; 2]); 2] = [(10, 1, [64, 64]), (29, 3, [300, 600])];
 
-#[test]
-fn update_does_not_allocate_after_the_first_call() {
-    // The counter sees this thread's allocations.
-    let before = allocations();
-    let probe = std::hint::black_box(vec![1u8; 10]);
-    assert!(allocations() > before && probe.len() == 10);
-    for (s, a, hidden) in SHAPES {
-        let p = DdpgParams::default().hidden(hidden.to_vec()).replay_capacity(1000).warmup_steps(0);
-        let mut rng = stream(1, "x");
-        let mut agent = Ddpg::new(p.check().unwrap(), s, a, &mut rng).unwrap();
-        fill(&mut agent, &mut rng);
-        agent.update(&mut rng).unwrap().unwrap();
-        let mut out = vec![0.0; a];
-        let st = vec![0.5; s];
-        let before = allocations();
-        for _ in 0..20 {
-            agent.update(&mut rng).unwrap().unwrap();
-            agent.act_into(&st, rl_core::Mode::Explore, &mut rng, &mut out).unwrap();
-        }
-        assert_eq!(allocations() - before, 0, "allocations in update/act_into ({s}, {a})");
-    }
-}
+/// `act_into` of an agent.
+type ActInto<A> = fn(&mut A, &[f32], Mode, &mut dyn rl_core::Rng, &mut [f32]) -> Result<(), ddpg::DdpgError>;
 
-#[test]
-fn td3_update_does_not_allocate_after_the_first_call() {
+/// For each of [`SHAPES`]: an agent from `make(hidden, state_dim, action_dim, rng)` (rng
+/// `stream(seed, "x")`), its replay filled and one update done; then 20 updates, each followed by an
+/// Explore `act_into`, must not allocate (`what` names them). Returns, per shape, how many of those
+/// updates trained the actor.
+fn quiet_updates<A: Agent>(
+    what: &str,
+    seed: u64,
+    make: impl Fn(Vec<usize>, usize, usize, &mut RlRng) -> A,
+    act_into: ActInto<A>,
+) -> Vec<usize> {
+    let mut trained_actor = Vec::new();
     for (s, a, hidden) in SHAPES {
-        let p = Td3Params::default().hidden(hidden.to_vec()).replay_capacity(1000).warmup_steps(0);
-        let mut rng = stream(2, "x");
-        let mut agent = Td3::new(p.check().unwrap(), s, a, &mut rng).unwrap();
+        let mut rng = stream(seed, "x");
+        let mut agent = make(hidden.to_vec(), s, a, &mut rng);
         fill(&mut agent, &mut rng);
-        // The first call is a critic-only update; the second the first with the actor.
         agent.update(&mut rng).unwrap().unwrap();
         let mut out = vec![0.0; a];
         let st = vec![0.5; s];
@@ -103,9 +90,33 @@ fn td3_update_does_not_allocate_after_the_first_call() {
         let mut with_actor = 0;
         for _ in 0..20 {
             with_actor += usize::from(agent.update(&mut rng).unwrap().unwrap().policy_loss.is_some());
-            agent.act_into(&st, rl_core::Mode::Explore, &mut rng, &mut out).unwrap();
+            act_into(&mut agent, &st, Mode::Explore, &mut rng, &mut out).unwrap();
         }
-        assert_eq!(with_actor, 10);
-        assert_eq!(allocations() - before, 0, "allocations in TD3 update/act_into ({s}, {a})");
+        assert_eq!(allocations() - before, 0, "allocations in {what} ({s}, {a})");
+        trained_actor.push(with_actor);
     }
+    trained_actor
+}
+
+#[test]
+fn update_does_not_allocate_after_the_first_call() {
+    // The counter sees this thread's allocations.
+    let before = allocations();
+    let probe = std::hint::black_box(vec![1u8; 10]);
+    assert!(allocations() > before && probe.len() == 10);
+    let p = |h| DdpgParams::default().hidden(h).replay_capacity(1000).warmup_steps(0).check().unwrap();
+    quiet_updates("update/act_into", 1, |h, s, a, rng| Ddpg::new(p(h), s, a, rng).unwrap(), Ddpg::act_into);
+}
+
+#[test]
+fn td3_update_does_not_allocate_after_the_first_call() {
+    let p = |h| Td3Params::default().hidden(h).replay_capacity(1000).warmup_steps(0).check().unwrap();
+    // The first call is a critic-only update; the second the first with the actor.
+    let with_actor = quiet_updates(
+        "TD3 update/act_into",
+        2,
+        |h, s, a, rng| Td3::new(p(h), s, a, rng).unwrap(),
+        Td3::act_into,
+    );
+    assert_eq!(with_actor, [10, 10]);
 }

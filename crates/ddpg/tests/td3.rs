@@ -6,6 +6,8 @@
 mod common;
 #[path = "support/td3.rs"]
 mod td3_support;
+#[path = "support/toy.rs"]
+mod toy;
 
 use common::*;
 use ddpg::{
@@ -16,6 +18,7 @@ use rand::RngExt;
 use rl_core::rng::stream;
 use rl_core::{Agent, AgentError, Mode, Transition};
 use td3_support::*;
+use toy::*;
 
 #[test]
 fn smoothing_and_twin_targets_on_hand_values() {
@@ -45,19 +48,7 @@ fn smoothing_and_twin_targets_on_hand_values() {
 fn load_hand_weights(ag: &mut Td3, name: &str, tensors: &[(&str, Vec<usize>, Vec<f32>)]) {
     let dir = tmpdir(name);
     ag.save_model(&dir).unwrap();
-    let bytes: Vec<Vec<u8>> =
-        tensors.iter().map(|(_, _, v)| v.iter().flat_map(|x| x.to_le_bytes()).collect()).collect();
-    let views: Vec<(String, safetensors::tensor::TensorView<'_>)> = tensors
-        .iter()
-        .zip(&bytes)
-        .map(|((n, s, _), b)| {
-            let view = safetensors::tensor::TensorView::new(safetensors::Dtype::F32, s.clone(), b).unwrap();
-            (n.to_string(), view)
-        })
-        .collect();
-    // Edited on purpose: with its checksum, so it is not taken for damage.
-    let st = safetensors::serialize(views, None).unwrap();
-    rl_core::io::write_atomic_checked(&dir.join(ddpg::WEIGHTS_FILE), &st).unwrap();
+    write_weights(&dir, tensors);
     ag.load_model(&dir).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
 }
@@ -255,24 +246,14 @@ fn acting_follows_ddpg_s_rule_and_checks_inputs() {
     let mut rng = stream(2, "noise");
     let s = [0.2f32, -0.1, 0.4];
     for _ in 0..2 {
-        let mut check = rng.clone();
-        let want: Vec<f32> = (0..2).map(|_| 2.0 * check.random::<f32>() - 1.0).collect();
+        let want = warmup_action(&rng, 2);
         assert_eq!(ag.act(&s, Mode::Explore, &mut rng).unwrap(), want);
     }
     let mu = ag.act(&s, Mode::Greedy, &mut rng).unwrap();
-    let mut check = rng.clone();
-    let want: Vec<f32> =
-        mu.iter().map(|&m| (m + (0.3 * standard_normal(&mut check)) as f32).clamp(-1.0, 1.0)).collect();
+    let want = noisy_action(&mu, 0.3, &rng);
     assert_eq!(ag.act(&s, Mode::Explore, &mut rng).unwrap(), want);
     assert_eq!(ag.explore_steps(), 3);
-    assert!(matches!(
-        ag.act(&[0.0, 0.0], Mode::Greedy, &mut rng),
-        Err(AgentError::Length(rl_core::LengthError { what: "state", got: 2, expected: 3 }))
-    ));
-    assert!(matches!(
-        ag.act(&[0.0, f32::INFINITY, 0.0], Mode::Explore, &mut rng),
-        Err(AgentError::NonFinite(rl_core::NonFiniteError { what: "state", index: 1, .. }))
-    ));
+    assert_refuses_bad_states(&mut ag, f32::INFINITY);
     let bad = tr(&[0.0; 3], &[0.0, 0.0], 0.0, &[0.0, f32::NAN, 0.0], false);
     assert!(matches!(
         ag.observe(bad),
@@ -304,8 +285,7 @@ fn initialisation_is_pytorch_s_default_for_every_layer() {
 
 #[test]
 fn public_types_are_send_and_sync() {
-    fn is<T: Send + Sync>() {}
-    is::<Td3>();
-    is::<Td3Params>();
-    is::<ddpg::Td3ValidParams>();
+    is_send_sync::<Td3>();
+    is_send_sync::<Td3Params>();
+    is_send_sync::<ddpg::Td3ValidParams>();
 }

@@ -3,52 +3,30 @@
 
 #[path = "support/td3.rs"]
 mod td3_support;
+#[path = "support/toy.rs"]
+mod toy;
 
-use ddpg::{Ddpg, DdpgError, DdpgParams, NoiseParams};
+use ddpg::{Ddpg, DdpgError, DdpgParams};
 use rl_core::rng::stream;
-use rl_core::{Agent, Mode, Persist};
+use rl_core::{Agent, Persist};
 use td3_support::*;
+use toy::*;
 
 #[test]
 fn same_seed_gives_bit_identical_runs() {
-    let go = || {
-        let mut ag = td3(small(), 3, 2, 9);
-        let mut log = Vec::new();
-        run(&mut ag, &mut vec![0.1; 3], &mut (stream(9, "n"), stream(9, "r")), 60, &mut log);
-        (log, bits(ag.actor().params()), bits(ag.critic_target(2).params()))
-    };
-    let (a, b) = (go(), go());
-    assert!(a.0.len() > 60 * 2 + 50 * 3 - 1);
-    assert_eq!(a, b);
+    let fingerprint = |ag: &ddpg::Td3| (bits(ag.actor().params()), bits(ag.critic_target(2).params()));
+    let len = run_twice(|| td3(small(), 3, 2, 9), fingerprint);
+    assert!(len > 60 * 2 + 50 * 3 - 1);
 }
 
 #[test]
 fn save_state_load_state_continues_bit_identically() {
-    for noise in [
-        NoiseParams::Gaussian { sigma: 0.2 },
-        NoiseParams::OrnsteinUhlenbeck { theta: 0.15, sigma: 0.2, dt: 1.0 },
-    ] {
+    for noise in noises() {
         // Delay 3; updates start at step 10 (warm-up), so the checkpoint after 44 steps follows 35
         // updates: mid-cycle (35 % 3 = 2).
         let p = small().noise(noise).replay_capacity(30).policy_delay(3);
-        let mut whole = td3(p.clone(), 3, 2, 7);
-        let mut state = vec![0.1; 3];
-        let mut rngs = (stream(7, "n"), stream(7, "r"));
-        let mut log_whole = Vec::new();
-        run(&mut whole, &mut state, &mut rngs, 80, &mut log_whole);
-        let mut first = td3(p.clone(), 3, 2, 7);
-        let mut state = vec![0.1; 3];
-        let mut rngs = (stream(7, "n"), stream(7, "r"));
-        let mut log = Vec::new();
-        run(&mut first, &mut state, &mut rngs, 44, &mut log);
-        assert_eq!(first.updates() % 3, 2);
-        let mut bytes = Vec::new();
-        first.save_state(&mut bytes).unwrap();
-        drop(first);
-        let mut second = td3(p.clone(), 3, 2, 99);
-        second.load_state(&mut bytes.as_slice()).unwrap();
-        run(&mut second, &mut state, &mut rngs, 36, &mut log);
-        assert_eq!(log, log_whole);
+        let mid_cycle = |first: &ddpg::Td3| assert_eq!(first.updates() % 3, 2);
+        let (whole, second, bytes) = resume(|seed| td3(p.clone(), 3, 2, seed), 44, 80, mid_cycle);
         for i in [1, 2] {
             assert_eq!(bits(second.critic(i).params()), bits(whole.critic(i).params()));
             assert_eq!(bits(second.critic_target(i).params()), bits(whole.critic_target(i).params()));
@@ -57,9 +35,7 @@ fn save_state_load_state_continues_bit_identically() {
         assert_eq!(bits(second.actor_target().params()), bits(whole.actor_target().params()));
         assert_eq!((second.updates(), second.actor_updates()), (whole.updates(), whole.actor_updates()));
         // Another shape, a truncated state and a DDPG state are refused.
-        let mut other = td3(p.clone().hidden(vec![16, 13]), 3, 2, 7);
-        assert!(other.load_state(&mut bytes.as_slice()).is_err());
-        assert!(other.load_state(&mut &bytes[..bytes.len() - 3]).is_err());
+        assert_refuses(&mut td3(p.clone().hidden(vec![16, 13]), 3, 2, 7), &bytes);
         let ddpg = Ddpg::new(DdpgParams::default().check().unwrap(), 3, 2, &mut stream(0, "i")).unwrap();
         let mut dbytes = Vec::new();
         ddpg.save_state(&mut dbytes).unwrap();
@@ -71,11 +47,7 @@ fn save_state_load_state_continues_bit_identically() {
 #[test]
 fn model_files_hold_the_actor_and_both_critics() {
     let mut ag = td3(small(), 3, 2, 3);
-    let mut state = vec![0.1; 3];
-    run(&mut ag, &mut state, &mut (stream(3, "n"), stream(3, "r")), 20, &mut Vec::new());
-    let dir = tmpdir("model");
-    ag.save(&dir).unwrap();
-    let bytes = std::fs::read(dir.join(ddpg::WEIGHTS_FILE)).unwrap();
+    let (dir, bytes) = trained_and_saved(&mut ag, "model");
     let st = safetensors::SafeTensors::deserialize(&bytes).unwrap();
     let mut names: Vec<String> = st.names().into_iter().map(String::from).collect();
     names.sort();
@@ -90,14 +62,7 @@ fn model_files_hold_the_actor_and_both_critics() {
     assert_eq!(names, want);
     assert_eq!(st.tensor("critic2.0.weight").unwrap().shape(), &[16, 5]);
     let w = st.tensor("critic2.1.weight").unwrap();
-    let vals: Vec<f32> =
-        w.data().chunks_exact(4).map(|b| f32::from_le_bytes(b.try_into().unwrap())).collect();
-    let ours = &ag.critic(2).params()[ag.critic(2).weight_range(1)];
-    for o in 0..12 {
-        for i in 0..16 {
-            assert_eq!(vals[o * 16 + i], ours[o + i * 12], "row-major [out, in] in the file");
-        }
-    }
+    assert_eq!(f32s(w.data()), torch_weights(ag.critic(2), 1), "row-major [out, in] in the file");
     let meta: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join(ddpg::METADATA_FILE)).unwrap()).unwrap();
     assert_eq!(meta["format_version"], 1);
@@ -105,9 +70,7 @@ fn model_files_hold_the_actor_and_both_critics() {
     assert_eq!(meta["critic"]["sizes"], serde_json::json!([5, 16, 12, 1]));
     let mut fresh = td3(small(), 3, 2, 4);
     fresh.load(&dir).unwrap();
-    let s = [0.3f32, 0.1, -0.5];
-    let mut rng = stream(0, "x");
-    assert_eq!(fresh.act(&s, Mode::Greedy, &mut rng).unwrap(), ag.act(&s, Mode::Greedy, &mut rng).unwrap());
+    assert_acts_alike(&mut fresh, &mut ag);
     for i in [1, 2] {
         assert_eq!(fresh.critic(i), ag.critic(i));
         assert_eq!(fresh.critic_target(i), ag.critic(i));
@@ -135,36 +98,10 @@ fn non_finite_critic_loss_stops_the_update_and_changes_nothing() {
     let mut state = vec![0.1; 3];
     run(&mut ag, &mut state, &mut (stream(1, "n"), stream(1, "r")), 8, &mut Vec::new());
     // Critic 2's weights ±1e30: its output overflows to ±inf, critic 1 stays finite.
-    let dir = tmpdir("poison");
-    ag.save_model(&dir).unwrap();
-    let bytes = std::fs::read(dir.join(ddpg::WEIGHTS_FILE)).unwrap();
-    let st = safetensors::SafeTensors::deserialize(&bytes).unwrap();
-    let owned: Vec<(String, Vec<usize>, Vec<u8>)> = st
-        .tensors()
-        .into_iter()
-        .map(|(name, t)| {
-            let data = if name.starts_with("critic2") && name.ends_with("weight") {
-                t.data()
-                    .chunks_exact(4)
-                    .flat_map(|b| (f32::from_le_bytes(b.try_into().unwrap()).signum() * 1e30).to_le_bytes())
-                    .collect()
-            } else {
-                t.data().to_vec()
-            };
-            (name, t.shape().to_vec(), data)
-        })
-        .collect();
-    let views: Vec<_> = owned
-        .iter()
-        .map(|(n, s, d)| {
-            (n.clone(), safetensors::tensor::TensorView::new(safetensors::Dtype::F32, s.clone(), d).unwrap())
-        })
-        .collect();
-    // Edited on purpose: with its checksum, so it is not taken for damage.
-    let st = safetensors::serialize(views, None).unwrap();
-    rl_core::io::write_atomic_checked(&dir.join(ddpg::WEIGHTS_FILE), &st).unwrap();
-    ag.load_model(&dir).unwrap();
-    std::fs::remove_dir_all(&dir).unwrap();
+    edit_model(&mut ag, "poison", |tensor, values| {
+        let poisoned = tensor.starts_with("critic2") && tensor.ends_with("weight");
+        if poisoned { values.into_iter().map(|w| w.signum() * 1e30).collect() } else { values }
+    });
     let before = ag.clone();
     let e = ag.update_step(&mut stream(1, "r")).unwrap_err();
     // Critic 2's target value is not finite, so neither is the shared target y: critic 1's loss is
