@@ -114,16 +114,26 @@ impl DriftConfig {
 }
 
 impl EnvFactory for DriftConfig {
-    fn train_env(&self) -> Result<Box<dyn Env>, runner::BuildError> {
+    fn train_env(
+        &self,
+        _run: &rl_core::experiment::RunContext<'_>,
+    ) -> Result<Box<dyn Env>, runner::BuildError> {
         Ok(self.env(self.drift))
     }
-    fn eval_env(&self) -> Result<Box<dyn Env>, runner::BuildError> {
+    fn eval_env(
+        &self,
+        _run: &rl_core::experiment::RunContext<'_>,
+    ) -> Result<Box<dyn Env>, runner::BuildError> {
         Ok(self.env(self.drift))
     }
     fn layouts(&self) -> Vec<String> {
         (1..=self.test_drifts.len()).map(|k| format!("drift:{k}")).collect()
     }
-    fn layout_env(&self, layout: &str) -> Result<Box<dyn Env>, runner::BuildError> {
+    fn layout_env(
+        &self,
+        layout: &str,
+        _run: &rl_core::experiment::RunContext<'_>,
+    ) -> Result<Box<dyn Env>, runner::BuildError> {
         let k: usize = layout.strip_prefix("drift:").and_then(|k| k.parse().ok()).unwrap_or(0);
         let known = self.layouts();
         let d = k.checked_sub(1).and_then(|i| self.test_drifts.get(i));

@@ -39,7 +39,7 @@ fn resume_noting(exp: &Experiment, stop_at: Option<u64>) -> (Vec<Result<RunStatu
     let note = |t: &str| notes.borrow_mut().push(t.to_string());
     let results = plans(exp)
         .into_iter()
-        .map(|p| execute_run(&v, p, &opts, &|_| {}, &note).map_err(|e| e.to_string()))
+        .map(|p| execute_run(&v, p, 0, &opts, &|_| {}, &note).map_err(|e| e.to_string()))
         .collect();
     (results, notes.into_inner())
 }

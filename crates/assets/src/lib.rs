@@ -1,4 +1,5 @@
 #![doc = include_str!("../README.md")]
+#![forbid(unsafe_code)]
 
 /// The DejaVu Sans TrueType font (version 2.37, Bitstream Vera licence: `fonts/LICENSE-DejaVu.txt`).
 pub static DEJAVU_SANS: &[u8] = include_bytes!("../fonts/DejaVuSans.ttf");

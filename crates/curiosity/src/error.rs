@@ -30,20 +30,5 @@ impl ParamsError {
     }
 }
 
-/// Failure to shape a reward.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[non_exhaustive]
-pub enum CuriosityError {
-    /// The prototype w_J's length is not the encoded input I's (`expected`).
-    #[error(transparent)]
-    Length(#[from] rl_core::LengthError),
-    /// The external reward (`external reward[0]`) or a component of I or w_J is NaN or infinite.
-    #[error(transparent)]
-    NonFinite(#[from] rl_core::NonFiniteError),
-    /// The match value P_J is outside [0, 1] or NaN (no tolerance: a clusterer reports P_J in [0, 1]).
-    #[error("match value P_J = {value} is outside [0, 1]")]
-    MatchOutOfRange {
-        /// The value.
-        value: f64,
-    },
-}
+/// Failure to shape a reward (rl-core's [`rl_core::ShapeError`], which every [`rl_core::RewardShaper`] returns).
+pub type CuriosityError = rl_core::ShapeError;

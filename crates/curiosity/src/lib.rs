@@ -1,4 +1,5 @@
 #![doc = include_str!("../README.md")]
+#![forbid(unsafe_code)]
 
 mod error;
 mod params;
@@ -8,7 +9,8 @@ pub use error::{CuriosityError, ParamsError};
 pub use params::{CuriosityParams, CuriosityValidParams, Weights};
 /// The rl-core crate whose types the shaper's API uses, so users need no dependency of their own.
 pub use rl_core;
-pub use shaper::{PrototypeCuriosity, RewardShaper, ShapeInput, Shaped, curiosity_distance};
+pub use rl_core::{RewardShaper, ShapeInput, Shaped};
+pub use shaper::{PrototypeCuriosity, curiosity_distance, match_weights, shaped_reward};
 
 /// What a user of the shaper calls: its main types, the `RewardShaper` and `Persist` traits (so their
 /// methods are in scope) and `Resonance`.

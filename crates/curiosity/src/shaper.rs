@@ -1,48 +1,21 @@
-//! The [`RewardShaper`] trait and the prototype-distance curiosity of eq. 9–11.
+//! The prototype-distance curiosity of eq. 9–11, a [`RewardShaper`].
 
 use std::io::{Read, Write};
 
 use rl_core::persist::{read_header, read_value, write_header, write_value};
-use rl_core::{Persist, PersistError, Real, Resonance};
+use rl_core::{Persist, PersistError, Real, RewardShaper, ShapeInput, Shaped};
 
 use crate::{CuriosityError, CuriosityValidParams, Weights};
 
-/// What a shaper sees of one step: the external reward and the resonance of the state reached.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ShapeInput<'a> {
-    /// The environment's reward r_ext of the step.
-    pub external: f64,
-    /// The clusterer's resonance for the observation reached (its `match_value` is P_J).
-    pub resonance: Resonance,
-    /// The encoded observation I (complement coded for Fuzzy ART).
-    pub encoded: &'a [Real],
-    /// The winning prototype w_J after learning (the state the agent sees).
-    pub prototype: &'a [Real],
+/// The shaped reward r = η·r_ext + ξ·C (Ye & Zhou eq. 10).
+pub fn shaped_reward(external: f64, curiosity: f64, eta: f64, xi: f64) -> f64 {
+    eta * external + xi * curiosity
 }
 
-/// The shaped reward and its parts.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Shaped {
-    /// r = η·r_ext + ξ·C (eq. 10), what the agent learns from.
-    pub reward: f64,
-    /// The curiosity term as used (C, or C divided by the running RMS when normalising).
-    pub curiosity: f64,
-    /// The raw curiosity C = ‖I − w_J‖₂ (eq. 9).
-    pub raw_curiosity: f64,
-    /// η used.
-    pub eta: f64,
-    /// ξ used.
-    pub xi: f64,
-}
-
-/// Turns an external reward into the reward an agent learns from, given the clusterer's view.
-pub trait RewardShaper: Persist + Send {
-    /// Shapes one step's reward (and updates any running statistics).
-    ///
-    /// # Errors
-    /// Inputs of different lengths, non-finite values, or a match value outside [0, 1] or NaN
-    /// ([`CuriosityError::MatchOutOfRange`]).
-    fn shape(&mut self, input: ShapeInput<'_>) -> Result<Shaped, CuriosityError>;
+/// The weights (η, ξ) = (P_J, 1 − P_J) that the match value P_J of the winning category gives the
+/// external reward and the curiosity (Ye & Zhou eq. 11).
+pub fn match_weights(match_value: f64) -> (f64, f64) {
+    (match_value, 1.0 - match_value)
 }
 
 /// C = ‖I − w‖₂ (eq. 9), summed in index order in f64.
@@ -117,10 +90,11 @@ impl RewardShaper for PrototypeCuriosity {
             raw
         };
         let (eta, xi) = match p_.weights {
-            Weights::Match => (p, 1.0 - p),
+            Weights::Match => match_weights(p),
             Weights::Fixed { eta, xi } => (eta, xi),
         };
-        Ok(Shaped { reward: eta * input.external + xi * curiosity, curiosity, raw_curiosity: raw, eta, xi })
+        let reward = shaped_reward(input.external, curiosity, eta, xi);
+        Ok(Shaped { reward, curiosity, raw_curiosity: raw, eta, xi })
     }
 }
 

@@ -111,6 +111,17 @@ pub enum DdpgError {
         /// Which dimension.
         what: &'static str,
     },
+    /// A buffer's memory could not be reserved (the replay buffer reserves its full capacity when
+    /// it is built, so that filling it never allocates).
+    #[error("{what}: cannot reserve {bytes} ({} bytes): {source}", bytes.0)]
+    OutOfMemory {
+        /// Which buffer.
+        what: &'static str,
+        /// The bytes it needs.
+        bytes: rl_core::memory::Bytes,
+        /// The allocator's refusal.
+        source: std::collections::TryReserveError,
+    },
     /// A vector of the wrong length.
     #[error(transparent)]
     Length(#[from] rl_core::LengthError),

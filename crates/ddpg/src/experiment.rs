@@ -3,9 +3,13 @@
 
 use std::sync::Arc;
 
-use rl_core::experiment::{AgentBuilder, BuildError, FieldError};
+use rl_core::Agent;
+use rl_core::experiment::{AgentBuilder, AgentFactory, BuildError, FieldError};
+use rl_core::memory::MemoryNeed;
+use rl_core::rng::RlRng;
 
-use crate::{Ddpg, DdpgParams, NoiseParams, ParamsError, Td3, Td3Params};
+use crate::memory::{Shape, agent_memory};
+use crate::{Ddpg, DdpgParams, DdpgValidParams, NoiseParams, ParamsError, Td3, Td3Params, Td3ValidParams};
 
 impl ParamsError {
     /// The field at fault, relative to the agent's section (`noise` is the chosen noise's table).
@@ -36,10 +40,7 @@ impl ParamsError {
 /// The first invalid parameter, named by its field.
 pub fn build_ddpg(p: DdpgParams) -> Result<AgentBuilder, FieldError> {
     let v = p.clone().check().map_err(|e| FieldError::new(e.field(&p.noise), &e))?;
-    Ok(Arc::new(move |s, a, rng| {
-        let agent = Ddpg::new(v.clone(), s, a, rng).map_err(|e| BuildError::component("ddpg", e))?;
-        Ok(Box::new(agent))
-    }))
+    Ok(Arc::new(DdpgBuilder(v)))
 }
 
 /// Checks `[agent.td3]` into a builder of [`Td3`] agents.
@@ -48,8 +49,35 @@ pub fn build_ddpg(p: DdpgParams) -> Result<AgentBuilder, FieldError> {
 /// The first invalid parameter, named by its field.
 pub fn build_td3(p: Td3Params) -> Result<AgentBuilder, FieldError> {
     let v = p.clone().check().map_err(|e| FieldError::new(e.field(&p.noise), &e))?;
-    Ok(Arc::new(move |s, a, rng| {
-        let agent = Td3::new(v.clone(), s, a, rng).map_err(|e| BuildError::component("td3", e))?;
+    Ok(Arc::new(Td3Builder(v)))
+}
+
+struct DdpgBuilder(DdpgValidParams);
+
+impl AgentFactory for DdpgBuilder {
+    fn build(&self, s: usize, a: usize, rng: &mut RlRng) -> Result<Box<dyn Agent>, BuildError> {
+        let agent = Ddpg::new(self.0.clone(), s, a, rng).map_err(|e| BuildError::component("ddpg", e))?;
         Ok(Box::new(agent))
-    }))
+    }
+
+    fn memory(&self, s: usize, a: usize) -> Vec<MemoryNeed> {
+        let p = &self.0;
+        let shape = Shape { hidden: &p.hidden, batch_size: p.batch_size, replay_capacity: p.replay_capacity };
+        agent_memory(shape, 1, s, a)
+    }
+}
+
+struct Td3Builder(Td3ValidParams);
+
+impl AgentFactory for Td3Builder {
+    fn build(&self, s: usize, a: usize, rng: &mut RlRng) -> Result<Box<dyn Agent>, BuildError> {
+        let agent = Td3::new(self.0.clone(), s, a, rng).map_err(|e| BuildError::component("td3", e))?;
+        Ok(Box::new(agent))
+    }
+
+    fn memory(&self, s: usize, a: usize) -> Vec<MemoryNeed> {
+        let p = &self.0;
+        let shape = Shape { hidden: &p.hidden, batch_size: p.batch_size, replay_capacity: p.replay_capacity };
+        agent_memory(shape, 2, s, a)
+    }
 }

@@ -9,6 +9,7 @@ mod checkpoint;
 mod error;
 pub mod experiment;
 mod explore;
+pub mod memory;
 mod mlp;
 mod noise;
 mod params;

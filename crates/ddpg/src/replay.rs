@@ -9,8 +9,10 @@ use rl_core::{PersistError, Transition};
 use crate::error::{DdpgError, format_err};
 use crate::explore::check_vec;
 
-/// A ring buffer of transitions (s, a, r, s', terminated). Storage for the full capacity is
-/// allocated in one go at the first push (zeroed pages, so the OS commits them as they fill).
+/// A ring buffer of transitions (s, a, r, s', terminated). Room for the full capacity is reserved
+/// when the buffer is built, fallibly ([`DdpgError::OutOfMemory`] instead of an abort), and filled
+/// in place: filling the ring never reallocates, and the OS commits the pages as they fill (so the
+/// memory a run is checked against is the full capacity's, `crate::memory::replay_bytes`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ReplayBuffer {
     capacity: usize,
@@ -64,10 +66,11 @@ impl Batch {
 }
 
 impl ReplayBuffer {
-    /// An empty buffer.
+    /// An empty buffer, with room reserved for `capacity` transitions.
     ///
     /// # Errors
-    /// [`DdpgError::ZeroDim`] for a capacity or dimension of 0.
+    /// [`DdpgError::ZeroDim`] for a capacity or dimension of 0; [`DdpgError::OutOfMemory`] when the
+    /// room cannot be reserved.
     pub fn new(capacity: usize, state_dim: usize, action_dim: usize) -> Result<Self, DdpgError> {
         for (what, v) in [("replay capacity", capacity), ("state_dim", state_dim), ("action_dim", action_dim)]
         {
@@ -75,7 +78,7 @@ impl ReplayBuffer {
                 return Err(DdpgError::ZeroDim { what });
             }
         }
-        Ok(Self {
+        let mut b = Self {
             capacity,
             state_dim,
             action_dim,
@@ -86,17 +89,34 @@ impl ReplayBuffer {
             rewards: Vec::new(),
             next_states: Vec::new(),
             terminated: Vec::new(),
-        })
+        };
+        b.reserve()?;
+        Ok(b)
     }
 
-    fn allocate(&mut self) {
-        if self.rewards.is_empty() {
-            self.states = vec![0.0; self.capacity * self.state_dim];
-            self.actions = vec![0.0; self.capacity * self.action_dim];
-            self.rewards = vec![0.0; self.capacity];
-            self.next_states = vec![0.0; self.capacity * self.state_dim];
-            self.terminated = vec![0.0; self.capacity];
+    /// Reserves room for the full capacity in every field (a no-op once reserved; a clone, which
+    /// keeps only the filled part, reserves again at its first push).
+    fn reserve(&mut self) -> Result<(), DdpgError> {
+        let (c, s, a) = (self.capacity, self.state_dim, self.action_dim);
+        let oom = |source| DdpgError::OutOfMemory {
+            what: "replay buffer",
+            bytes: crate::memory::replay_bytes(c, s, a),
+            source,
+        };
+        for (v, per) in [
+            (&mut self.states, s),
+            (&mut self.actions, a),
+            (&mut self.rewards, 1),
+            (&mut self.next_states, s),
+            (&mut self.terminated, 1),
+        ] {
+            // c × per cannot overflow where c × per f32 fit in memory: an overflow cannot fit.
+            let total = c.saturating_mul(per);
+            if v.capacity() < total {
+                v.try_reserve_exact(total - v.len()).map_err(oom)?;
+            }
         }
+        Ok(())
     }
 
     /// Stores a transition, overwriting the oldest when full.
@@ -110,13 +130,24 @@ impl ReplayBuffer {
         let reward = t.reward as f32;
         check_vec("reward", &[reward], 1)?;
         check_vec("next_state", t.next_state, self.state_dim)?;
-        self.allocate();
         let (i, s, a) = (self.next, self.state_dim, self.action_dim);
-        self.states[i * s..(i + 1) * s].copy_from_slice(t.state);
-        self.actions[i * a..(i + 1) * a].copy_from_slice(t.action);
-        self.rewards[i] = reward;
-        self.next_states[i * s..(i + 1) * s].copy_from_slice(t.next_state);
-        self.terminated[i] = if t.terminated { 1.0 } else { 0.0 };
+        let terminated = if t.terminated { 1.0 } else { 0.0 };
+        if self.len < self.capacity {
+            // Filling: slot i = len is the end of every field, within the reserved room.
+            debug_assert_eq!(i, self.len);
+            self.reserve()?;
+            self.states.extend_from_slice(t.state);
+            self.actions.extend_from_slice(t.action);
+            self.rewards.push(reward);
+            self.next_states.extend_from_slice(t.next_state);
+            self.terminated.push(terminated);
+        } else {
+            self.states[i * s..(i + 1) * s].copy_from_slice(t.state);
+            self.actions[i * a..(i + 1) * a].copy_from_slice(t.action);
+            self.rewards[i] = reward;
+            self.next_states[i * s..(i + 1) * s].copy_from_slice(t.next_state);
+            self.terminated[i] = terminated;
+        }
         self.next = (i + 1) % self.capacity;
         self.len = (self.len + 1).min(self.capacity);
         Ok(())
@@ -214,12 +245,22 @@ impl ReplayBuffer {
             return Err(format_err("replay buffer", format!("len {len}, next {next} with capacity {cap}")));
         }
         let (n, s, a) = (len as usize, self.state_dim, self.action_dim);
+        self.reserve().map_err(|e| format_err("replay buffer", e.to_string()))?;
+        for (v, per) in [
+            (&mut self.states, s),
+            (&mut self.actions, a),
+            (&mut self.rewards, 1),
+            (&mut self.next_states, s),
+            (&mut self.terminated, 1),
+        ] {
+            v.clear();
+            v.resize(n * per, 0.0);
+        }
         self.len = n;
         self.next = next as usize;
         if n == 0 {
             return Ok(());
         }
-        self.allocate();
         read_f32s_into(r, &mut self.states[..n * s], "replay states")?;
         read_f32s_into(r, &mut self.actions[..n * a], "replay actions")?;
         read_f32s_into(r, &mut self.rewards[..n], "replay rewards")?;
@@ -292,6 +333,35 @@ mod tests {
         }
         // Each count ~ Binomial(4000, 1/4): mean 1000, sd 27.4; 5 sd.
         assert!(counts.iter().all(|&c| (863..=1137).contains(&c)), "{counts:?}");
+    }
+
+    #[test]
+    fn a_capacity_that_cannot_be_reserved_is_an_error_not_an_abort() {
+        // More bytes than an address space holds (and than any allocator grants): refused up front.
+        for (capacity, s) in [(usize::MAX / 2, 4), (1 << 60, 1)] {
+            let e = ReplayBuffer::new(capacity, s, 1).unwrap_err();
+            assert!(matches!(e, DdpgError::OutOfMemory { what: "replay buffer", .. }), "{e}");
+            assert!(e.to_string().starts_with("replay buffer: cannot reserve "), "{e}");
+        }
+    }
+
+    #[test]
+    fn filling_never_reallocates_and_a_clone_reserves_again() {
+        let mut b = ReplayBuffer::new(5, 2, 1).unwrap();
+        let ptr = b.states.as_ptr();
+        assert!(b.states.capacity() >= 10 && b.rewards.capacity() >= 5);
+        for k in 0..7 {
+            let x = k as f32;
+            b.push(&t(&[x, x], &[x], x, &[x, x], false)).unwrap();
+        }
+        assert_eq!((b.states.as_ptr(), b.states.len(), b.len()), (ptr, 10, 5));
+        // A clone keeps only the filled part: one of a part-filled buffer reserves at its next push.
+        let mut part = ReplayBuffer::new(5, 2, 1).unwrap();
+        part.push(&t(&[1.0, 1.0], &[1.0], 1.0, &[1.0, 1.0], true)).unwrap();
+        let mut c = part.clone();
+        c.push(&t(&[2.0, 2.0], &[2.0], 2.0, &[2.0, 2.0], false)).unwrap();
+        assert!(c.states.capacity() >= 10 && c.terminated.capacity() >= 5);
+        assert_eq!((c.get(0).unwrap().state, c.get(1).unwrap().state), (&[1.0, 1.0][..], &[2.0, 2.0][..]));
     }
 
     #[test]

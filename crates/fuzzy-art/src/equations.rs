@@ -68,6 +68,42 @@ pub fn match_criterion<F: Float>(match_value: F, vigilance: F) -> bool {
     match_value >= vigilance
 }
 
+/// Category choice (Ye & Zhou eq. 2, with the vigilance test of eq. 3): the categories are searched
+/// in decreasing order of their choice T_j (eq. 1), and the first one whose match value passes
+/// vigilance (`match_criterion(M_j, ρ)`) wins; equal choices are searched in increasing index, so
+/// the winner is the lowest-indexed category of largest T_j among those passing. `None` when none
+/// passes (Fuzzy ART then commits a new category). The portable reference of the network's SIMD
+/// choice pass, which picks the same winner bit for bit.
+///
+/// ```
+/// // x = (0.25, 0.5): I = (0.25, 0.5, 0.75, 0.5), d = 2.
+/// let a = [0.25, 0.25, 0.75, 0.75]; // T = 1.75 / 2.001, M = 0.875
+/// let b = [0.25, 0.5, 0.5, 0.5]; //   T = 1.75 / 1.751, M = 0.875: chosen first
+/// let c = [0.0, 0.0, 0.5, 0.5]; //    T = 1.0 / 1.001, M = 0.5: fails ρ = 0.8
+/// let w: [&[f64]; 3] = [&a, &b, &c];
+/// assert_eq!(fuzzy_art::choose_category(&[0.25, 0.5], w, 0.001, 0.8).unwrap(), Some(1));
+/// assert_eq!(fuzzy_art::choose_category(&[0.25, 0.5], w, 0.001, 0.9).unwrap(), None);
+/// ```
+///
+/// # Errors
+/// As [`choice`] and [`match_value`], for the first category that is invalid.
+pub fn choose_category<'w, F: Float + 'w>(
+    input: &[F],
+    weights: impl IntoIterator<Item = &'w [F]>,
+    alpha: F,
+    vigilance: F,
+) -> Result<Option<usize>, FuzzyArtError> {
+    let mut winner: Option<(usize, F)> = None;
+    for (j, w) in weights.into_iter().enumerate() {
+        let t = choice(input, w, alpha)?;
+        // Strictly greater: an equal choice keeps the lower index, searched first.
+        if match_criterion(match_value(input, w)?, vigilance) && winner.is_none_or(|(_, best)| t > best) {
+            winner = Some((j, t));
+        }
+    }
+    Ok(winner.map(|(j, _)| j))
+}
+
 /// Learning rule (eq. 4, printed with a typo in the paper; the standard rule):
 /// w_j ← β (I ∧ w_j) + (1 − β) w_j, evaluated as written (two products and a sum, no fused
 /// multiply-add; 1 − β rounded once).

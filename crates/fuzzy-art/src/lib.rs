@@ -5,13 +5,14 @@ mod art;
 mod equations;
 mod error;
 mod float;
+mod memory;
 mod model;
 mod params;
 #[cfg(feature = "rl")]
 mod rl;
 
 pub use art::{FuzzyArt, FuzzyResonance};
-pub use equations::{choice, learning_update, match_criterion, match_value};
+pub use equations::{choice, choose_category, learning_update, match_criterion, match_value};
 pub use error::{FuzzyArtError, ParamsError};
 pub use float::Float;
 pub use model::MODEL_FORMAT_VERSION;

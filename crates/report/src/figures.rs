@@ -65,7 +65,7 @@ pub(crate) fn bars_caption(r: &Report, f: &FamilySpec) -> String {
         "Generalization test on family {} (the paper's {} as a figure): per layout \"Index\" 1–{} and arm, the mean over \
          seeds of each seed's mean return ({} episode{} per {}); whiskers: {}.{base}",
         f.name,
-        if r.env.is_torcs() { "Table 4" } else { "Table 3" },
+        r.env.table(),
         f.layouts.len(),
         r.generalization_episodes,
         if r.generalization_episodes == 1 { "" } else { "s" },
@@ -134,11 +134,7 @@ pub(crate) fn write_figures(dir: &Path, r: &Report) -> Result<Vec<PathBuf>, Repo
         let name = r.baseline.as_ref().map(|b| b.name.as_str()).unwrap_or_default();
         out.extend(plot::generalization_bars(
             &dir.join(&bars_stem),
-            &format!(
-                "Generalization test, family {} (the paper's {} as a figure)",
-                f.name,
-                if r.env.is_torcs() { "Table 4" } else { "Table 3" }
-            ),
+            &format!("Generalization test, family {} (the paper's {} as a figure)", f.name, r.env.table()),
             &bars,
             base.as_deref().map(|v| (name, v)),
             (

@@ -29,6 +29,7 @@ fn intro(s: &mut String, r: &Report, spec: &ReportSpec) -> (&'static str, &'stat
     let _ = writeln!(s, "# Experiment `{}`\n", r.experiment);
     let (table, eq) = match spec.env {
         EnvKind::Sim2d => ("Table 3", "eq. 13"),
+        EnvKind::Other => ("generalization table", "the environment's reward"),
         EnvKind::Torcs | EnvKind::TorcsSimulator => {
             if spec.env == EnvKind::TorcsSimulator {
                 let _ = writeln!(

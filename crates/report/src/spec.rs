@@ -6,7 +6,49 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-pub use rl_core::experiment::{BaselineSpec, EnvKind};
+pub use rl_core::experiment::BaselineSpec;
+
+/// Which environment an experiment ran on, as far as the report's wording goes (the paper's Table 3
+/// and eq. 13 for the 2D world, Table 4 and eq. 15 for TORCS); `Other` for a user's environment.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EnvKind {
+    /// The 2D obstacle world (Table 3, eq. 13, Figs. 4–6).
+    Sim2d,
+    /// torcs-link's loopback kinematic simulator speaking SCR (not TORCS).
+    TorcsSimulator,
+    /// A real TORCS (or vtorcs) server (Table 4, eq. 15, Figs. 7–9).
+    Torcs,
+    /// Any other environment: the report names no paper table for it.
+    Other,
+}
+
+impl EnvKind {
+    /// The kind an environment's facts label names (`sim2d`, `torcs`, `torcs_simulator`; anything
+    /// else is [`EnvKind::Other`]).
+    pub fn from_label(label: &str) -> Self {
+        match label {
+            "sim2d" => Self::Sim2d,
+            "torcs" => Self::Torcs,
+            "torcs_simulator" => Self::TorcsSimulator,
+            _ => Self::Other,
+        }
+    }
+
+    /// A TORCS-shaped experiment (Table 4 and Figs. 7–9), simulator or not.
+    pub fn is_torcs(self) -> bool {
+        matches!(self, Self::Torcs | Self::TorcsSimulator)
+    }
+
+    /// The paper's table the generalization test has the shape of, as the report names it.
+    pub fn table(self) -> &'static str {
+        match self {
+            Self::Sim2d => "Table 3",
+            Self::Torcs | Self::TorcsSimulator => "Table 4",
+            Self::Other => "generalization table",
+        }
+    }
+}
 
 use crate::ReportError;
 

@@ -24,6 +24,9 @@ pub enum ComponentError {
     /// An observation did not fit the environment's spec.
     #[error("{0}: observation: {1}")]
     Spec(String, SpecError),
+    /// The reward shaper failed.
+    #[error("{0}: reward shaping: {1}")]
+    Shape(String, crate::ShapeError),
     /// A greedy episode that never ends (the environment never terminates nor truncates).
     #[error("{context}: the episode did not end in {steps} steps")]
     EndlessEpisode {

@@ -4,14 +4,14 @@
 //! An environment crate implements [`EnvFactory`] for its own checked configuration; a runner
 //! registers one builder per section tag (`[env.sim2d]`) and never names the environment's types.
 
-use std::cell::{Cell, RefCell};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::memory::MemoryNeed;
 use crate::rng::RlRng;
-use crate::{Agent, BoxError, Env};
+use crate::{Agent, BoxError, Env, EnvSpec};
 
 /// Environments by layout name.
 pub type NamedEnvs = Vec<(String, Box<dyn Env>)>;
@@ -29,23 +29,15 @@ pub struct EnvContext<'a> {
     pub baseline: Option<&'a str>,
 }
 
-/// Which of the paper's tables an experiment has the shape of.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum EnvKind {
-    /// The 2D obstacle world (Table 3, eq. 13, Figs. 4–6).
-    Sim2d,
-    /// torcs-link's loopback kinematic simulator speaking SCR (not TORCS).
-    TorcsSimulator,
-    /// A real TORCS (or vtorcs) server (Table 4, eq. 15, Figs. 7–9).
-    Torcs,
-}
-
-impl EnvKind {
-    /// A TORCS-shaped experiment (Table 4 and Figs. 7–9), simulator or not.
-    pub fn is_torcs(self) -> bool {
-        !matches!(self, Self::Sim2d)
-    }
+/// Where one run's environments are built: the worker of the runner's pool (real TORCS gives job k
+/// port 3001 + k) and the run's directory (where a server writes its log). Passed explicitly to
+/// every [`EnvFactory`] method that builds an environment.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RunContext<'a> {
+    /// 0-based worker index in the runner's pool (0 outside a pool).
+    pub job: usize,
+    /// The run directory, if there is one.
+    pub run_dir: Option<&'a Path>,
 }
 
 /// The scripted baseline policy's mean return per layout.
@@ -61,8 +53,10 @@ pub struct BaselineSpec {
 /// What the report needs from the environment.
 #[derive(Clone, Debug, PartialEq)]
 pub struct EnvFacts {
-    /// Which table of the paper the experiment has the shape of.
-    pub kind: EnvKind,
+    /// What the environment is, as a report names it (sim2d: `sim2d`; torcs-link: `torcs`, or
+    /// `torcs_simulator` for its loopback simulator). A report that does not know the label treats
+    /// the environment as a user's own (the default facts say `custom`).
+    pub label: String,
     /// The scripted baseline's scores per layout, if `report.baseline` names one.
     pub baseline: Option<BaselineSpec>,
 }
@@ -73,38 +67,48 @@ pub trait EnvFactory: Send + Sync {
     ///
     /// # Errors
     /// The environment cannot be built.
-    fn train_env(&self) -> Result<Box<dyn Env>, BuildError>;
+    fn train_env(&self, run: &RunContext<'_>) -> Result<Box<dyn Env>, BuildError>;
     /// The evaluation environment (the training layout; sim2d: with the evaluation start jitter).
     ///
     /// # Errors
     /// The environment cannot be built.
-    fn eval_env(&self) -> Result<Box<dyn Env>, BuildError>;
+    fn eval_env(&self, run: &RunContext<'_>) -> Result<Box<dyn Env>, BuildError>;
     /// Names of the generalization layouts (`FAMILY:k` groups them into report families).
     fn layouts(&self) -> Vec<String>;
     /// An environment on generalization layout `layout`.
     ///
     /// # Errors
     /// An unknown layout, or the environment cannot be built.
-    fn layout_env(&self, layout: &str) -> Result<Box<dyn Env>, BuildError>;
+    fn layout_env(&self, layout: &str, run: &RunContext<'_>) -> Result<Box<dyn Env>, BuildError>;
     /// The environments `artpilot eval --layout NAME` runs (default: the one layout `name`).
     ///
     /// # Errors
     /// An unknown name.
-    fn named_envs(&self, name: &str) -> Result<NamedEnvs, BuildError> {
-        Ok(vec![(name.to_string(), self.layout_env(name)?)])
+    fn named_envs(&self, name: &str, run: &RunContext<'_>) -> Result<NamedEnvs, BuildError> {
+        Ok(vec![(name.to_string(), self.layout_env(name, run)?)])
     }
     /// True when the environments share one server (real TORCS: one race per UDP port): the training
     /// episode in progress at a record is restarted after the evaluation episodes. Default false.
     fn shares_server(&self) -> bool {
         false
     }
-    /// What the report needs (kind, baseline scores over `episodes` episodes seeded `seed + k`).
+    /// What the report needs (a label, baseline scores over `episodes` episodes seeded `seed + k`).
     ///
     /// # Errors
     /// A failing baseline.
     fn facts(&self, episodes: u32, seed: u64) -> Result<EnvFacts, BuildError> {
         let _ = (episodes, seed);
-        Ok(EnvFacts { kind: EnvKind::Sim2d, baseline: None })
+        Ok(EnvFacts { label: "custom".into(), baseline: None })
+    }
+    /// The environments' observation and action lengths and bounds (the same for every
+    /// environment of the experiment), e.g. for a memory estimate before anything runs. Default:
+    /// the training environment's, built for the purpose; an environment whose build starts
+    /// something (a server, a simulator) returns it without building.
+    ///
+    /// # Errors
+    /// The environment cannot be built.
+    fn spec(&self) -> Result<EnvSpec, BuildError> {
+        Ok(self.train_env(&RunContext::default())?.spec().clone())
     }
     /// What keeps this valid configuration from running on this machine (default nothing).
     fn not_runnable(&self) -> Vec<NotRunnable> {
@@ -178,10 +182,42 @@ impl FieldError {
     }
 }
 
-/// A checked agent section: builds fresh agents of given state and action lengths from an init
-/// stream (what a runner's `[agent.<tag>]` entry returns).
-pub type AgentBuilder =
-    std::sync::Arc<dyn Fn(usize, usize, &mut RlRng) -> Result<Box<dyn Agent>, BuildError> + Send + Sync>;
+/// A checked agent section (what a runner's `[agent.<tag>]` entry returns): builds fresh agents of
+/// given state and action lengths, and says how much memory one takes.
+pub trait AgentFactory: Send + Sync {
+    /// A fresh agent for states of `state_dim` and actions of `action_dim` values, initialised from
+    /// `init`.
+    ///
+    /// # Errors
+    /// The agent cannot be built.
+    fn build(
+        &self,
+        state_dim: usize,
+        action_dim: usize,
+        init: &mut RlRng,
+    ) -> Result<Box<dyn Agent>, BuildError>;
+    /// The most memory one such agent takes over a run, by part (keys relative to the section:
+    /// `replay_capacity`, `hidden`, …), without building it.
+    fn memory(&self, state_dim: usize, action_dim: usize) -> Vec<MemoryNeed>;
+}
+
+/// A shared [`AgentFactory`].
+pub type AgentBuilder = std::sync::Arc<dyn AgentFactory>;
+
+/// `builder` with its memory keys placed under `section` (the section's key in the document:
+/// `agent.ddpg`, `arms[1].agent.td3`), as a runner's registry hands it out.
+pub fn keyed(builder: AgentBuilder, section: &str) -> AgentBuilder {
+    struct Keyed(AgentBuilder, String);
+    impl AgentFactory for Keyed {
+        fn build(&self, s: usize, a: usize, init: &mut RlRng) -> Result<Box<dyn Agent>, BuildError> {
+            self.0.build(s, a, init)
+        }
+        fn memory(&self, s: usize, a: usize) -> Vec<MemoryNeed> {
+            self.0.memory(s, a).into_iter().map(|n| n.within(&self.1)).collect()
+        }
+    }
+    std::sync::Arc::new(Keyed(builder, section.to_string()))
+}
 
 /// A component of a run could not be built.
 #[derive(Debug, thiserror::Error)]
@@ -230,29 +266,4 @@ impl BuildError {
     pub fn component(what: impl Into<String>, e: impl Into<BoxError>) -> Self {
         Self::Component { what: what.into(), source: e.into() }
     }
-}
-
-thread_local! {
-    static JOB: Cell<usize> = const { Cell::new(0) };
-    static RUN_DIR: RefCell<Option<PathBuf>> = const { RefCell::new(None) };
-}
-
-/// Marks the current thread as worker `job` (0-based) of a runner's pool.
-pub fn set_job(job: usize) {
-    JOB.with(|j| j.set(job));
-}
-
-/// The current thread's worker index (0 outside a pool): real TORCS gives job k port 3001 + k.
-pub fn job() -> usize {
-    JOB.with(Cell::get)
-}
-
-/// Sets (or clears) the run directory the current thread works in.
-pub fn set_run_dir(dir: Option<PathBuf>) {
-    RUN_DIR.with(|d| *d.borrow_mut() = dir);
-}
-
-/// The run directory the current thread works in, if any (where a server writes its log).
-pub fn run_dir() -> Option<PathBuf> {
-    RUN_DIR.with(|d| d.borrow().clone())
 }

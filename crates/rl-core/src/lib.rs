@@ -1,4 +1,5 @@
 #![doc = include_str!("../README.md")]
+#![forbid(unsafe_code)]
 
 mod agent;
 mod cluster;
@@ -7,10 +8,13 @@ pub mod episode;
 mod error;
 pub mod experiment;
 pub mod io;
+pub mod memory;
 pub mod persist;
 pub mod rng;
+mod shape;
 mod spec;
 pub mod trail;
+pub mod train;
 
 pub use agent::{Agent, ExtraLosses, Mode, Transition, UpdateMeans, UpdateStats, UpdateSums};
 pub use cluster::{Clusterer, Resonance};
@@ -20,7 +24,8 @@ pub use error::{
     check_finite, check_len,
 };
 pub use persist::Persist;
-pub use rand::Rng;
+pub use rand::{Rng, RngExt};
+pub use shape::{RewardShaper, ShapeError, ShapeInput, Shaped};
 pub use spec::{EnvSpec, SpecError};
 
 /// The scalar of every observation, action, state and network weight.

@@ -8,17 +8,29 @@ use std::io::{Read, Write};
 use crate::PersistError;
 
 /// Saves and restores everything needed to continue bit-identically.
+///
+/// Both methods have a default for a component that cannot save its state (an environment whose
+/// running episode cannot be captured, say): `impl Persist for MyEnv {}` makes `save_state` and
+/// `load_state` return [`PersistError::NotResumable`], so a runner checkpoints between episodes
+/// only and starts a new episode on resume. Agents and clusterers must implement both.
 pub trait Persist {
-    /// Writes the state.
+    /// Writes the state. The default says [`PersistError::NotResumable`].
     ///
     /// # Errors
     /// I/O failures, or [`PersistError::NotResumable`] when the state cannot be captured now.
-    fn save_state(&self, w: &mut dyn Write) -> Result<(), PersistError>;
+    fn save_state(&self, w: &mut dyn Write) -> Result<(), PersistError> {
+        let _ = w;
+        Err(PersistError::NotResumable { what: std::any::type_name::<Self>() })
+    }
     /// Restores a state written by [`Persist::save_state`] of an identically configured value.
+    /// The default says [`PersistError::NotResumable`].
     ///
     /// # Errors
     /// I/O failures, or bytes that are not such a state.
-    fn load_state(&mut self, r: &mut dyn Read) -> Result<(), PersistError>;
+    fn load_state(&mut self, r: &mut dyn Read) -> Result<(), PersistError> {
+        let _ = r;
+        Err(PersistError::NotResumable { what: std::any::type_name::<Self>() })
+    }
 }
 
 /// Writes an 8-byte tag and a format version that [`read_header`] checks.

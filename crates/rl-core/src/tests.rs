@@ -222,6 +222,29 @@ fn atomic_write_replaces_whole_file_or_nothing() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+#[test]
+fn atomic_writes_of_one_path_from_several_threads_never_collide() {
+    // Each thread writes whole files of its own byte; with a temporary name shared by the process,
+    // one thread's rename takes the other's file away (NotFound) or publishes it half written.
+    let dir = std::env::temp_dir().join(format!("rlcore-atomic-threads-{}", std::process::id()));
+    let path = dir.join("f.bin");
+    std::thread::scope(|s| {
+        for t in 0..4u8 {
+            let path = &path;
+            s.spawn(move || {
+                for _ in 0..100 {
+                    io::write_atomic(path, &[b'a' + t; 4096]).unwrap();
+                }
+            });
+        }
+    });
+    let bytes = std::fs::read(&path).unwrap();
+    assert_eq!(bytes.len(), 4096);
+    assert!(bytes.iter().all(|&b| b == bytes[0]), "a whole file of one writer");
+    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "no temporary file left");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 fn line() -> Line {
     Line { spec: EnvSpec::new(1, 1, vec![-5.0], vec![5.0]).unwrap(), x: 0.0 }
 }
@@ -281,4 +304,103 @@ fn update_sums_average_each_loss_over_its_own_updates() {
     // Taking the means starts the next record afresh.
     assert_eq!(sums, UpdateSums::default());
     assert_eq!(sums.take_means(), UpdateMeans::default());
+}
+
+/// A shaper that doubles the external reward and adds the match value: r = 2·r_ext + P_J.
+struct Double;
+impl Persist for Double {}
+impl RewardShaper for Double {
+    fn shape(&mut self, input: ShapeInput<'_>) -> Result<Shaped, ShapeError> {
+        let p = f64::from(input.resonance.match_value);
+        let reward = 2.0 * input.external + p;
+        Ok(Shaped { reward, curiosity: p, raw_curiosity: p, eta: 2.0, xi: 1.0 })
+    }
+}
+
+#[test]
+fn the_pipeline_maps_to_the_unit_box_then_the_prototype_and_shapes_the_reward() {
+    use crate::train::Pipeline;
+    let spec = EnvSpec::new(1, 1, vec![0.0], vec![60.0]).unwrap();
+    // No clusterer: the state is the observation in [0, 1]; 15 / 60 = 0.25, 75 is clipped to 1.
+    let mut plain = Pipeline::new(spec.clone(), None, Some(Box::new(Double))).unwrap();
+    assert_eq!((plain.reset(&[15.0]).unwrap(), plain.state()), (0, &[0.25][..]));
+    let seen = plain.step(&[75.0], 3.0).unwrap();
+    // Without a clusterer the shaper is not used: the external reward.
+    assert_eq!((seen.clipped, seen.reward, seen.resonance, plain.next_state()), (1, 3.0, None, &[1.0][..]));
+    plain.advance();
+    assert_eq!(plain.state(), [1.0]);
+    // OneCategory: the state is its prototype [0.5, 0.5]; Double: 2 · 3 + P_J (1) = 7.
+    let mut art = Pipeline::new(spec.clone(), Some(Box::new(OneCategory)), Some(Box::new(Double))).unwrap();
+    assert_eq!(art.state_dim(), 2);
+    art.reset(&[15.0]).unwrap();
+    assert_eq!(art.state(), [0.5, 0.5]);
+    let seen = art.step(&[30.0], 3.0).unwrap();
+    assert_eq!(
+        (seen.reward, seen.shaped.map(|s| s.eta), art.next_state()),
+        (7.0, Some(2.0), &[0.5, 0.5][..])
+    );
+    // A NaN observation names the stage; a clusterer of another input length is refused.
+    let e = art.step(&[f32::NAN], 0.0).unwrap_err();
+    assert!(e.within("run 1").to_string().starts_with("run 1: observation: "));
+    let two = EnvSpec::new(2, 1, vec![0.0; 2], vec![1.0; 2]).unwrap();
+    assert!(Pipeline::new(two, Some(Box::new(OneCategory)), None).is_err());
+}
+
+/// One observed transition: state, action, reward, next state, terminated.
+type Seen = (Vec<Real>, Vec<Real>, f64, Vec<Real>, bool);
+
+/// An agent that acts 2.0 always and keeps every transition it observes.
+#[derive(Default)]
+struct Recording(Vec<Seen>);
+impl Persist for Recording {}
+impl Agent for Recording {
+    fn state_dim(&self) -> usize {
+        1
+    }
+    fn action_dim(&self) -> usize {
+        1
+    }
+    fn begin_episode(&mut self) {}
+    fn act(&mut self, _s: &[Real], _mode: Mode, _rng: &mut dyn Rng) -> Result<Vec<Real>, AgentError> {
+        Ok(vec![2.0]) // clipped to 1 by the environment
+    }
+    fn observe(&mut self, t: Transition<'_>) -> Result<(), AgentError> {
+        self.0.push((t.state.to_vec(), t.action.to_vec(), t.reward, t.next_state.to_vec(), t.terminated));
+        Ok(())
+    }
+    fn update(&mut self, _rng: &mut dyn Rng) -> Result<Option<UpdateStats>, AgentError> {
+        Ok(Some(UpdateStats::new(1.0, None)))
+    }
+    fn save(&self, _dir: &std::path::Path) -> Result<(), AgentError> {
+        Ok(())
+    }
+    fn load(&mut self, _dir: &std::path::Path) -> Result<(), AgentError> {
+        Ok(())
+    }
+}
+
+#[test]
+fn the_trainer_runs_algorithm_1_step_by_step_and_records_on_schedule() {
+    use crate::train::{Flow, Pipeline, Trainer};
+    // Line: x ← x + a (a clipped to 1), reward a, terminated when |x| > 5, i.e. at step 6.
+    let mut env = line();
+    let pipeline = Pipeline::new(env.spec().clone(), None, None).unwrap();
+    let (mut t, mut agent) = (Trainer::new(pipeline, 9, "test"), Recording::default());
+    let mut records = Vec::new();
+    let mut on_record =
+        |t: &mut Trainer, _: &mut dyn Agent| -> Result<Flow, crate::episode::ComponentError> {
+            records.push((t.counters.step, t.counters.episodes));
+            Ok(if t.counters.step >= 8 { Flow::Stop } else { Flow::Continue })
+        };
+    t.train(&mut env, &mut agent, 20, 4, &mut on_record).unwrap();
+    // Records at steps 4 and 8; the callback stopped the loop at 8.
+    assert_eq!(records, [(4, 0), (8, 1)]);
+    assert_eq!((t.counters.step, t.counters.episodes, t.counters.losses.n_updates), (8, 1, 8));
+    // States are (x + 5) / 10 on the spec's [−5, 5]: 0.5, 0.6, …; the 6th step ends the episode.
+    let r = &agent.0;
+    assert_eq!(r.len(), 8);
+    assert_eq!((r[0].0[0], r[0].1[0], r[0].2, r[0].3[0], r[0].4), (0.5, 2.0, 1.0, 0.6, false));
+    assert!((r[5].3[0] - 1.0).abs() < 1e-6 && r[5].4, "{:?}", r[5]);
+    assert_eq!(r[6].0, [0.5], "a new episode starts from the reset");
+    assert_eq!(t.context("act"), "test at step 8: act");
 }

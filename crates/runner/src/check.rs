@@ -6,6 +6,7 @@ use std::collections::BTreeSet;
 
 use curiosity::{CuriosityValidParams, PrototypeCuriosity, RewardShaper};
 use fuzzy_art::{FuzzyArt, FuzzyArtValidParams};
+use rl_core::memory::MemoryNeed;
 use rl_core::rng::RlRng;
 use rl_core::{Agent, Clusterer};
 
@@ -50,6 +51,20 @@ impl ValidExperiment {
     /// The environments.
     pub fn envs(&self) -> &dyn EnvFactory {
         self.env.as_ref()
+    }
+
+    /// Each arm's memory per run: its agent's and its clusterer's estimates, keyed as in the file.
+    ///
+    /// # Errors
+    /// The environments' spec or a clusterer cannot be built.
+    pub fn memory(&self) -> Result<Vec<Vec<MemoryNeed>>, RunnerError> {
+        let s = self.env.spec()?;
+        let arm = |(i, a): (usize, &ValidArm)| {
+            let art = a.art.map(|p| p.memory(s.obs_dim).within(&format!("arms[{i}].clusterer.fuzzy_art")));
+            let state_dim = self.clusterer(i, s.obs_dim)?.map_or(s.obs_dim, |c| c.state_dim());
+            Ok(a.agent.memory(state_dim, s.act_dim).into_iter().chain(art).collect())
+        };
+        self.arms.iter().enumerate().map(arm).collect()
     }
 }
 
@@ -178,7 +193,7 @@ impl Factory for ValidExperiment {
         action_dim: usize,
         init: &mut RlRng,
     ) -> Result<Box<dyn Agent>, RunnerError> {
-        Ok((self.arms[arm].agent)(state_dim, action_dim, init)?)
+        Ok(self.arms[arm].agent.build(state_dim, action_dim, init)?)
     }
 
     fn clusterer(&self, arm: usize, input_dim: usize) -> Result<Option<Box<dyn Clusterer>>, RunnerError> {

@@ -59,7 +59,7 @@ impl Run {
             Err(PersistError::NotResumable { .. }) => false,
             Err(e) => return Err(perr(e)),
         };
-        let mut counters = self.c.clone();
+        let mut counters = self.t.counters.clone();
         if !env_saved {
             counters.need_reset = true;
         }
@@ -69,20 +69,20 @@ impl Run {
             rows: self.rows.clone(),
             losses: self.losses.clone(),
             best: self.best,
-            streams: self.rng.clone(),
-            has_clusterer: self.clusterer.is_some(),
-            has_shaper: self.shaper.is_some(),
+            streams: self.t.streams.clone(),
+            has_clusterer: self.t.pipeline.clusterer().is_some(),
+            has_shaper: self.t.pipeline.shaper().is_some(),
             env_saved,
         };
         rl_core::io::write_verified_with(&path, Some(&prev), |w: &mut dyn Write| {
             write_header(w, TAG, VERSION)?;
             write_value(w, &meta)?;
-            write_f32s(w, &self.state)?;
+            write_f32s(w, self.t.pipeline.state())?;
             self.agent.save_state(w)?;
-            if let Some(c) = &self.clusterer {
+            if let Some(c) = self.t.pipeline.clusterer() {
                 c.save_state(w)?;
             }
-            if let Some(s) = &self.shaper {
+            if let Some(s) = self.t.pipeline.shaper() {
                 s.save_state(w)?;
             }
             if env_saved {
@@ -98,7 +98,12 @@ impl Run {
     /// # Errors
     /// A missing or foreign checkpoint, a different plan, or component failures;
     /// [`RunnerError::Damaged`] for a damaged checkpoint (nothing of it is used).
-    fn resume_from(path: &Path, plan: RunPlan, factory: &dyn Factory) -> Result<Run, RunnerError> {
+    fn resume_from(
+        path: &Path,
+        plan: RunPlan,
+        factory: &dyn Factory,
+        job: usize,
+    ) -> Result<Run, RunnerError> {
         let (mut r, meta) = read_meta(path)?;
         let checksummed = r.checksummed();
         let perr = |source| persist_err(path, checksummed, source);
@@ -113,36 +118,37 @@ impl Run {
                 ),
             });
         }
-        let mut run = Run::new(plan, factory)?;
-        if meta.has_clusterer != run.clusterer.is_some() || meta.has_shaper != run.shaper.is_some() {
+        let mut run = Run::new_on(plan, factory, job)?;
+        if meta.has_clusterer != run.t.pipeline.clusterer().is_some()
+            || meta.has_shaper != run.t.pipeline.shaper().is_some()
+        {
             return Err(RunnerError::RunDir {
                 path: run.plan.dir.clone(),
                 message: "the checkpoint's arm has different components; delete the directory".into(),
             });
         }
         let state: Vec<Real> = read_f32s(r, 1 << 20, "state").map_err(perr)?;
-        if state.len() != run.state.len() {
+        if run.t.pipeline.set_state(&state).is_err() {
             return Err(perr(PersistError::Format {
                 what: "state",
-                detail: format!("length {}, expected {}", state.len(), run.state.len()),
+                detail: format!("length {}, expected {}", state.len(), run.t.pipeline.state_dim()),
             }));
         }
-        run.state = state;
         run.agent.load_state(r).map_err(perr)?;
-        if let Some(c) = run.clusterer.as_mut() {
+        if let Some(c) = run.t.pipeline.clusterer_mut() {
             c.load_state(r).map_err(perr)?;
         }
-        if let Some(s) = run.shaper.as_mut() {
+        if let Some(s) = run.t.pipeline.shaper_mut() {
             s.load_state(r).map_err(perr)?;
         }
         if meta.env_saved {
             run.env.load_state(r).map_err(perr)?;
         }
-        run.c = meta.counters;
+        run.t.counters = meta.counters;
         run.rows = meta.rows;
         run.losses = meta.losses;
         run.best = meta.best;
-        run.rng = meta.streams;
+        run.t.streams = meta.streams;
         // metrics.csv may hold rows written after this checkpoint: rewrite it from the checkpoint.
         run.write_records()?;
         Ok(run)
@@ -162,12 +168,13 @@ impl Run {
     pub fn resume_noting(
         plan: RunPlan,
         factory: &dyn Factory,
+        job: usize,
         note: &dyn Fn(&str),
     ) -> Result<Run, RunnerError> {
         let dir = plan.dir.clone();
         let (newest, prev) = (dir.join(CHECKPOINT), dir.join(PREVIOUS_CHECKPOINT));
         let damage = if newest.exists() || !prev.exists() {
-            match Run::resume_from(&newest, plan.clone(), factory) {
+            match Run::resume_from(&newest, plan.clone(), factory, job) {
                 Err(RunnerError::Damaged(d)) => Some(d),
                 r => return r,
             }
@@ -180,29 +187,30 @@ impl Run {
             Some(d) if !prev.exists() => Err(RunnerError::Damaged(
                 d.advice(format!("there is no earlier checkpoint to resume from: {start_over}")),
             )),
-            damage => Run::resume_previous(plan, factory, damage, note, &start_over),
+            damage => Run::resume_previous(plan, factory, job, damage, note, &start_over),
         }
     }
 
-    /// [`Run::resume_noting`] without the note.
+    /// [`Run::resume_noting`] as job 0, without the note.
     ///
     /// # Errors
     /// As [`Run::resume_noting`].
     pub fn resume(plan: RunPlan, factory: &dyn Factory) -> Result<Run, RunnerError> {
-        Run::resume_noting(plan, factory, &|_| {})
+        Run::resume_noting(plan, factory, 0, &|_| {})
     }
 
     /// Resumes from `checkpoint.prev.bin`, the newest being damaged (`damage`) or missing (`None`).
     fn resume_previous(
         plan: RunPlan,
         factory: &dyn Factory,
+        job: usize,
         damage: Option<DamagedFile>,
         note: &dyn Fn(&str),
         start_over: &str,
     ) -> Result<Run, RunnerError> {
         let dir = plan.dir.clone();
         let (newest, prev) = (dir.join(CHECKPOINT), dir.join(PREVIOUS_CHECKPOINT));
-        let run = match Run::resume_from(&prev, plan, factory) {
+        let run = match Run::resume_from(&prev, plan, factory, job) {
             Ok(run) => run,
             Err(RunnerError::Damaged(d2)) => {
                 let advice = match &damage {

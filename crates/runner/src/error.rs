@@ -27,9 +27,6 @@ pub enum RunnerError {
     /// and phase; the error).
     #[error(transparent)]
     Component(#[from] rl_core::episode::ComponentError),
-    /// The reward shaper failed (where: run and phase; the error).
-    #[error("{0}: curiosity: {1}")]
-    Shape(String, curiosity::CuriosityError),
     /// A checkpoint or saved model could not be written or read (where; the error).
     #[error("{0}: {1}")]
     Persist(String, rl_core::PersistError),
@@ -59,6 +56,9 @@ pub enum RunnerError {
         /// What is wrong and what to do.
         message: String,
     },
+    /// The runs cannot fit in the memory available (`artpilot check`, `run`).
+    #[error(transparent)]
+    Memory(#[from] rl_core::memory::MemoryError),
     /// A result file or the report failed (the `report` crate).
     #[error(transparent)]
     Report(#[from] report::ReportError),

@@ -8,6 +8,8 @@ pub use rl_core::trail::{TRAIL_CELL, TrailMetrics};
 
 pub use report::run_dir::{check_model, check_run_dir};
 
+use rl_core::experiment::RunContext;
+
 use crate::experiment::{RUN_INFO, RunInfo, read_run_info};
 use crate::factory::Factory;
 use crate::metrics::{EpisodeRow, Model};
@@ -23,11 +25,11 @@ impl Run {
     /// Any component's failure.
     pub fn evaluate(&mut self) -> Result<f64, RunnerError> {
         let ctx = self.ctx("evaluation");
-        let (n, seed, cl) = (self.plan.eval_episodes, self.plan.eval_seed, self.clusterer.as_deref_mut());
+        let (n, seed, cl) = (self.plan.eval_episodes, self.plan.eval_seed, self.t.pipeline.clusterer_mut());
         let mut sum = 0.0;
         for o in greedy_episodes(self.eval_env.as_mut(), self.agent.as_mut(), cl, n, seed, &ctx)? {
             sum += o.reward;
-            self.c.server_restarts += u64::from(o.backend_restart);
+            self.t.counters.server_restarts += u64::from(o.backend_restart);
         }
         Ok(sum / f64::from(self.plan.eval_episodes))
     }
@@ -45,10 +47,11 @@ impl Run {
         let mut rows = Vec::new();
         for model in [Model::Final, Model::Best] {
             for layout in factory.env().layouts() {
-                let mut env = factory.env().layout_env(&layout)?;
+                let ctx = RunContext { job: self.job, run_dir: Some(&plan.dir) };
+                let mut env = factory.env().layout_env(&layout, &ctx)?;
                 let ctx = format!("{}: generalization ({} model, {layout})", plan.label(), model.as_str());
                 let (agent, cl) = match model {
-                    Model::Final => (self.agent.as_mut(), self.clusterer.as_deref_mut()),
+                    Model::Final => (self.agent.as_mut(), self.t.pipeline.clusterer_mut()),
                     Model::Best => (best_agent.as_mut(), best_clusterer.as_deref_mut()),
                 };
                 let (n, seed) = (plan.generalization_episodes, plan.eval_seed);
@@ -88,13 +91,14 @@ pub fn eval_run(
 ) -> Result<Vec<(String, Vec<EpisodeOutcome>)>, RunnerError> {
     let (info, valid) = open_run(run_dir, registry)?;
     check_model(run_dir, model)?;
+    let ctx = RunContext { job: 0, run_dir: Some(run_dir) };
     let envs = match layout {
-        Some(name) => valid.envs().named_envs(name)?,
+        Some(name) => valid.envs().named_envs(name, &ctx)?,
         None => {
             let names = valid.envs().layouts();
             names
                 .into_iter()
-                .map(|n| valid.envs().layout_env(&n).map(|e| (n, e)))
+                .map(|n| valid.envs().layout_env(&n, &ctx).map(|e| (n, e)))
                 .collect::<Result<_, _>>()?
         }
     };

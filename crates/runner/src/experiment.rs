@@ -114,12 +114,13 @@ pub fn read_run_info(dir: &Path) -> Result<RunInfo, RunnerError> {
 pub fn execute_run(
     valid: &ValidExperiment,
     plan: RunPlan,
+    job: usize,
     opts: &RunOptions<'_>,
     progress: &dyn Fn(u64),
     note: &dyn Fn(&str),
 ) -> Result<RunStatus, RunnerError> {
     let dir = plan.dir.clone();
-    let r = execute(valid, plan, opts, progress, note);
+    let r = execute(valid, plan, job, opts, progress, note);
     // A failure is kept beside the run (`artpilot status` shows it) until the run finishes.
     match &r {
         Err(e) if dir.join(RUN_INFO).is_file() && !matches!(e, RunnerError::RunDir { .. }) => {
@@ -134,6 +135,7 @@ pub fn execute_run(
 fn execute(
     valid: &ValidExperiment,
     plan: RunPlan,
+    job: usize,
     opts: &RunOptions<'_>,
     progress: &dyn Fn(u64),
     note: &dyn Fn(&str),
@@ -149,8 +151,6 @@ fn execute(
                 .into(),
         });
     }
-    // Environments built from here on (real TORCS) log their server's output into this run.
-    rl_core::experiment::set_run_dir(Some(dir.clone()));
     let mut run = if has_checkpoint(&dir) {
         if !opts.resume {
             return Err(RunnerError::RunDir {
@@ -159,10 +159,10 @@ fn execute(
                     .into(),
             });
         }
-        Run::resume_noting(plan.clone(), valid, note)?
+        Run::resume_noting(plan.clone(), valid, job, note)?
     } else {
         std::fs::create_dir_all(&dir).map_err(|e| RunnerError::io(&dir, e))?;
-        Run::new(plan.clone(), valid)?
+        Run::new_on(plan.clone(), valid, job)?
     };
     write_json(
         &dir.join(RUN_INFO),
@@ -269,12 +269,11 @@ pub fn run_experiments(
     let jobs: Vec<job_pool::Job> =
         all.iter().map(|(label, _, p)| job_pool::Job { label: label.clone(), steps: p.steps }).collect();
     let results = job_pool::run(&jobs, opts.jobs, opts.stop, opts.progress, |i, worker, bar| {
-        rl_core::experiment::set_job(worker);
         let (_, e, plan) = all[i].clone();
         let run_dir = plan.dir.clone();
         // Always shown, also with --quiet: above the bars, or as a line of its own.
         let note = |text: &str| if opts.progress { bar.line(text) } else { eprintln!("{text}") };
-        let r = execute_run(exps[e], plan, opts, &|step| bar.set(step), &note);
+        let r = execute_run(exps[e], plan, worker, opts, &|step| bar.set(step), &note);
         if let Ok(RunStatus::Finished) = &r
             && let Ok(Some(res)) = RunResult::read(&run_dir)
         {

@@ -1,9 +1,9 @@
 #![doc = include_str!("../README.md")]
+#![forbid(unsafe_code)]
 #![allow(clippy::print_stdout)]
 
 mod check;
 mod checkpoint;
-pub mod cluster;
 pub mod config;
 mod error;
 pub mod evaluate;
@@ -12,6 +12,7 @@ mod factory;
 pub mod record;
 mod registry;
 pub mod render;
+pub mod slurm;
 pub mod spec;
 pub mod study;
 pub mod train;

@@ -1,5 +1,6 @@
 //! `artpilot`: the command-line interface of the runner.
 #![allow(clippy::print_stdout)]
+#![forbid(unsafe_code)]
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -7,6 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Parser, Subcommand};
 use report::run_dir::Invocation;
+use rl_core::memory::Available;
 use runner::metrics::Model;
 use runner::{Overrides, Registry, RunOptions, RunStatus};
 
@@ -102,6 +104,9 @@ enum Command {
         /// TORCS prefix), not only when its schema is invalid.
         #[arg(long)]
         runnable: bool,
+        /// Runs at a time the memory check assumes (as `run --jobs`).
+        #[arg(long, default_value_t = default_jobs(), value_parser = at_least_one)]
+        jobs: usize,
     },
     /// Evaluates a run's saved model (greedy, external reward) on layouts.
     Eval {
@@ -213,6 +218,7 @@ fn run_only(
         let problems: Vec<String> = problems.iter().map(|p| p.to_string()).collect();
         anyhow::bail!("{}: {}", config.display(), problems.join("; "));
     }
+    study.memory(1, &Available::read())?;
     ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst))
         .map_err(|e| anyhow::anyhow!("installing the signal handler: {e}"))?;
     let opts = RunOptions { jobs: 1, resume: true, stop: &STOP, stop_at, progress: false };
@@ -240,7 +246,7 @@ fn main() -> ExitCode {
 
 fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
-        Command::Check { config, runnable } => {
+        Command::Check { config, runnable, jobs } => {
             let study = runner::study::load(&config, &Overrides::default(), &Registry::default())?;
             if let Some(s) = &study.sweep {
                 for (i, p) in s.points.iter().enumerate() {
@@ -249,7 +255,8 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 }
             }
             let (every, dir) = (study.experiments[0].experiment().eval.every, study.dir.display());
-            let what = format!("{}, records every {every} steps, output {dir}", study.size());
+            let mem = study.memory(jobs, &Available::read())?;
+            let what = format!("{}, records every {every} steps, output {dir}; {mem}", study.size());
             let problems = study.not_runnable();
             if problems.is_empty() {
                 outln!("{}: ok — {what}", config.display());
@@ -277,8 +284,9 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             }
             let base = study.experiments[0].experiment().slurm.clone().unwrap_or_default();
             let task_flags = Invocation { seeds: args.seeds, steps: args.steps }.flags();
-            let resources = base.overridden_by(&flags);
-            let o = runner::cluster::submit(&study, &args.config, &task_flags, resources, dry_run)?;
+            let resources =
+                base.overridden_by(&flags).with_mem_floor(study.memory(1, &Available::default())?.total)?;
+            let o = runner::slurm::submit(&study, &args.config, &task_flags, resources, dry_run)?;
             if dry_run {
                 for (path, text) in &o.scripts {
                     outln!("# {}\n{text}", path.display());
@@ -303,7 +311,7 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Status { dir } => {
-            let (lines, read_queue) = runner::cluster::status(&dir)?;
+            let (lines, read_queue) = runner::slurm::status(&dir)?;
             for l in &lines {
                 let q = l.queued.as_ref().map(|q| format!("; slurm: {q}")).unwrap_or_default();
                 outln!("{:<48} {}{q}", l.label, l.state);
@@ -349,7 +357,8 @@ fn real_main(cli: Cli) -> anyhow::Result<ExitCode> {
                 eprintln!("\nstopping: every run checkpoints at its next step (Ctrl-C again to quit now)");
             })
             .map_err(|e| anyhow::anyhow!("installing the Ctrl-C handler: {e}"))?;
-            eprintln!("{} on {jobs} threads → {}", study.size(), study.dir.display());
+            let mem = study.memory(jobs, &Available::read())?;
+            eprintln!("{} on {jobs} threads → {}; {mem}", study.size(), study.dir.display());
             inv.write(&study.dir)?;
             let started = std::time::Instant::now();
             let opts = RunOptions { jobs, resume, stop: &STOP, stop_at: stop_at_step, progress: !quiet };

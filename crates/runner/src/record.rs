@@ -17,14 +17,15 @@ impl Run {
     /// best model when the evaluation is the best so far.
     pub(crate) fn record(&mut self) -> Result<(), RunnerError> {
         let reward = self.evaluate()?;
-        let c = &mut self.c;
+        let categories = self.t.pipeline.clusterer().map_or(0, |c| c.n_categories() as u64);
+        let c = &mut self.t.counters;
         let means = c.losses.take_means();
         self.rows.push(MetricsRow {
             step: c.step,
             avg_episode_reward: reward,
             q_loss: means.q_loss,
             policy_loss: means.policy_loss,
-            categories: self.clusterer.as_ref().map_or(0, |c| c.n_categories() as u64),
+            categories,
             episodes: c.episodes,
             obs_clipped: c.obs_clipped,
             server_restarts: c.server_restarts,
@@ -34,7 +35,7 @@ impl Run {
         self.losses.extend(means.extra.into_iter().map(|(loss, mean)| LossRow { step, loss, mean }));
         self.write_records()?;
         if self.best.is_none_or(|b| reward > b.reward) {
-            self.best = Some(Best { step: self.c.step, reward });
+            self.best = Some(Best { step: self.t.counters.step, reward });
             self.save_model(&self.plan.dir.join("best"))?;
         }
         Ok(())
@@ -63,7 +64,7 @@ impl Run {
         self.agent
             .save(&tmp.join("agent"))
             .map_err(|source| ComponentError::Agent(format!("saving {}", dir.display()), source))?;
-        if let Some(c) = &self.clusterer {
+        if let Some(c) = self.t.pipeline.clusterer() {
             let path = tmp.join("clusterer.bin");
             rl_core::io::write_verified_with(&path, None, |w| c.save_state(w))
                 .map_err(|source| RunnerError::Persist(format!("saving {}", path.display()), source))?;

@@ -123,7 +123,7 @@ impl Registry {
             None => ("ddpg", toml::Value::Table(t.clone()), key.to_string()),
         };
         let (builder, resolved) = self.agents[tag](&value).map_err(|e| e.within(&key))?;
-        Ok((builder, toml::Table::from_iter([(tag.to_string(), resolved)])))
+        Ok((rl_core::experiment::keyed(builder, &key), toml::Table::from_iter([(tag.to_string(), resolved)])))
     }
 }
 

@@ -18,7 +18,7 @@ pub fn report_spec(valid: &ValidExperiment) -> Result<ReportSpec, RunnerError> {
     Ok(ReportSpec {
         format: SPEC_FORMAT,
         experiment: exp.name.clone(),
-        env: facts.kind,
+        env: report::EnvKind::from_label(&facts.label),
         steps: exp.train.steps,
         eval: EvalSpec {
             every: exp.eval.every,

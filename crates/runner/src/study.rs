@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use report::sweep::{PointSpec, Select, SweepSpec};
+use rl_core::memory::{Available, MemoryReport, RunMemory};
 use toml_keys::{Sweep, SweepError};
 
 use crate::config::{self, Experiment};
@@ -62,7 +63,7 @@ impl Study {
         let valid = &self.experiments[*i];
         crate::experiment::prepare(valid)?;
         let opts = crate::RunOptions { resume: true, ..*opts };
-        crate::experiment::execute_run(valid, plan.clone(), &opts, &|_| {}, &|text| eprintln!("{text}"))
+        crate::experiment::execute_run(valid, plan.clone(), 0, &opts, &|_| {}, &|text| eprintln!("{text}"))
     }
 
     /// Writes what a report needs before any run: the sweep's spec, and each experiment's
@@ -203,6 +204,19 @@ impl Study {
             None => format!("experiment {:?}:", e.name),
         };
         format!("{what} {} arms × {} seeds × {} steps", e.arms.len(), e.seeds.len(), e.train.steps)
+    }
+
+    /// What `jobs` runs at a time take at most, against `available` ([`rl_core::memory::check`]).
+    ///
+    /// # Errors
+    /// [`crate::RunnerError::Memory`] when they cannot fit; a spec or clusterer that cannot be built.
+    pub fn memory(&self, jobs: usize, available: &Available) -> Result<MemoryReport, crate::RunnerError> {
+        let mut runs = Vec::new();
+        for v in &self.experiments {
+            let n = v.experiment().seeds.len();
+            runs.extend(v.memory()?.into_iter().map(|needs| RunMemory { needs, runs: n }));
+        }
+        Ok(rl_core::memory::check(&runs, jobs, available)?)
     }
 
     /// Every experiment's environments' reasons not to run here, without repeats.

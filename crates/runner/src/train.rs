@@ -4,12 +4,11 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use curiosity::{RewardShaper, ShapeInput};
-use rand::RngExt;
-use rl_core::episode::{ComponentError, observe_state};
-use rl_core::rng::{RlRng, stream};
-use rl_core::{Agent, Clusterer, Env, EnvSpec, Mode, PersistError, Real, Resonance, Transition, UpdateSums};
-use serde::{Deserialize, Serialize};
+use rl_core::episode::ComponentError;
+use rl_core::experiment::RunContext;
+use rl_core::rng::stream;
+use rl_core::train::{Pipeline, Trainer};
+use rl_core::{Agent, Env, PersistError};
 
 use crate::metrics::MetricsRow;
 use crate::record::LossRow;
@@ -26,59 +25,50 @@ pub enum Outcome {
 }
 
 /// The random streams a run owns (saved in checkpoints).
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub(crate) struct Streams {
-    /// Seeds of the training episodes.
-    pub env: RlRng,
-    /// Exploration noise and warm-up actions.
-    pub noise: RlRng,
-    /// Replay sampling.
-    pub replay: RlRng,
-}
+pub(crate) type Streams = rl_core::train::Streams;
 
 /// Counters and sums saved in checkpoints.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub(crate) struct Counters {
-    pub step: u64,
-    pub episodes: u64,
-    pub obs_clipped: u64,
-    pub need_reset: bool,
-    /// The losses since the last record.
-    pub losses: UpdateSums,
-    /// Backend (server) failures since the run started, each of which cut an episode short.
-    pub server_restarts: u64,
-    pub wall: f64,
-}
+pub(crate) type Counters = rl_core::train::Counters;
 
-/// Every component and counter of a run in progress.
+/// Every component and counter of a run in progress: Algorithm 1's [`Trainer`] (state pipeline,
+/// streams, counters) with the run's environments, agent, records and best model.
+///
+/// Invariants: the agent takes the pipeline's state and the environment's actions (checked by
+/// [`Run::new`]); `t.counters.step` only grows; a record is taken every `plan.every` steps and at
+/// the last one, and every record is followed by a checkpoint; `best` is the record with the
+/// highest reward so far (the first of equals).
 pub struct Run {
     pub(crate) plan: RunPlan,
     pub(crate) env: Box<dyn Env>,
     pub(crate) eval_env: Box<dyn Env>,
     pub(crate) agent: Box<dyn Agent>,
-    pub(crate) clusterer: Option<Box<dyn Clusterer>>,
-    pub(crate) shaper: Option<Box<dyn RewardShaper>>,
-    pub(crate) rng: Streams,
-    pub(crate) c: Counters,
+    pub(crate) t: Trainer,
     pub(crate) rows: Vec<MetricsRow>,
     pub(crate) losses: Vec<LossRow>,
     pub(crate) best: Option<Best>,
     /// Evaluation takes the training env's server over (real TORCS): restart the episode after it.
     pub(crate) shares_server: bool,
-    spec: EnvSpec,
-    unit: Vec<Real>,
-    encoded: Vec<Real>,
-    pub(crate) state: Vec<Real>,
-    next_state: Vec<Real>,
+    /// The worker of the runner's pool that runs it (its environments' `RunContext::job`).
+    pub(crate) job: usize,
 }
 
 impl Run {
-    /// Builds a fresh run (step 0) from the factory, with streams derived from the plan's seed.
+    /// Builds a fresh run (step 0) from the factory as job 0, with streams derived from the plan's seed.
     ///
     /// # Errors
     /// A component cannot be built, or their dimensions disagree.
     pub fn new(plan: RunPlan, factory: &dyn Factory) -> Result<Self, RunnerError> {
-        let (env, eval_env) = (factory.env().train_env()?, factory.env().eval_env()?);
+        Self::new_on(plan, factory, 0)
+    }
+
+    /// [`Run::new`] for worker `job` of the runner's pool (its environments get
+    /// `RunContext { job, run_dir: the plan's directory }`).
+    ///
+    /// # Errors
+    /// As [`Run::new`].
+    pub fn new_on(plan: RunPlan, factory: &dyn Factory, job: usize) -> Result<Self, RunnerError> {
+        let ctx = RunContext { job, run_dir: Some(&plan.dir) };
+        let (env, eval_env) = (factory.env().train_env(&ctx)?, factory.env().eval_env(&ctx)?);
         let spec = env.spec().clone();
         let clusterer = factory.clusterer(plan.arm, spec.obs_dim)?;
         let state_dim = clusterer.as_ref().map_or(spec.obs_dim, |c| c.state_dim());
@@ -87,29 +77,19 @@ impl Run {
         if got != needs {
             return Err(BuildError::Dimensions { arm: plan.arm, got, needs }.into());
         }
-        let rng = Streams {
-            env: stream(plan.seed, "env"),
-            noise: stream(plan.seed, "ddpg.noise"),
-            replay: stream(plan.seed, "ddpg.replay"),
-        };
+        let pipeline = Pipeline::new(spec, clusterer, factory.shaper(plan.arm)?)
+            .map_err(|e| RunnerError::from(e.within(format!("{}: building", plan.label()))))?;
         Ok(Self {
-            unit: vec![0.0; spec.obs_dim],
-            encoded: vec![0.0; state_dim],
-            state: vec![0.0; state_dim],
-            next_state: vec![0.0; state_dim],
-            spec,
-            shaper: factory.shaper(plan.arm)?,
+            t: Trainer::new(pipeline, plan.seed, plan.label()),
             plan,
             env,
             eval_env,
             agent,
-            clusterer,
-            rng,
-            c: Counters { need_reset: true, ..Counters::default() },
             rows: Vec::new(),
             losses: Vec::new(),
             best: None,
             shares_server: factory.env().shares_server(),
+            job,
         })
     }
 
@@ -120,7 +100,7 @@ impl Run {
 
     /// Steps done.
     pub fn step(&self) -> u64 {
-        self.c.step
+        self.t.counters.step
     }
 
     /// The records so far.
@@ -139,7 +119,7 @@ impl Run {
     }
 
     pub(crate) fn ctx(&self, phase: &str) -> String {
-        format!("{} at step {}: {phase}", self.plan.label(), self.c.step)
+        self.t.context(phase)
     }
 
     /// Trains until `plan.steps`, recording every `plan.every` steps (and at the last step) and
@@ -155,43 +135,43 @@ impl Run {
         stop_at: Option<u64>,
         progress: &dyn Fn(u64),
     ) -> Result<Outcome, RunnerError> {
-        let (started, wall0) = (Instant::now(), self.c.wall);
+        let (started, wall0) = (Instant::now(), self.t.counters.wall);
         let wall = |c: &mut Counters| c.wall = wall0 + started.elapsed().as_secs_f64();
-        while self.c.step < self.plan.steps {
-            if (stop.load(Ordering::Relaxed) || stop_at.is_some_and(|s| self.c.step >= s))
-                && self.can_stop_here()
-            {
-                wall(&mut self.c);
+        while self.t.counters.step < self.plan.steps {
+            let step = self.t.counters.step;
+            if (stop.load(Ordering::Relaxed) || stop_at.is_some_and(|s| step >= s)) && self.can_stop_here() {
+                wall(&mut self.t.counters);
                 self.checkpoint()?;
                 return Ok(Outcome::Interrupted);
             }
-            if let Err(e) = self.one_step() {
-                if matches!(e, RunnerError::Component(ComponentError::Env(..))) && self.c.step > 0 {
+            if let Err(e) = self.t.step(self.env.as_mut(), self.agent.as_mut()) {
+                if matches!(e, ComponentError::Env(..)) && self.t.counters.step > 0 {
                     // The environment gave up (e.g. a server that cannot be relaunched): the episode
                     // is lost, the run so far is not. Resuming starts a new episode at this step.
-                    self.c.need_reset = true;
-                    wall(&mut self.c);
+                    self.t.counters.need_reset = true;
+                    wall(&mut self.t.counters);
                     if let Err(ck) = self.checkpoint() {
                         return Err(RunnerError::CheckpointAfter {
-                            error: Box::new(e),
+                            error: Box::new(e.into()),
                             checkpoint: Box::new(ck),
                         });
                     }
                 }
-                return Err(e);
+                return Err(e.into());
             }
-            if self.c.step.is_multiple_of(self.plan.every) || self.c.step == self.plan.steps {
-                wall(&mut self.c);
+            let step = self.t.counters.step;
+            if step.is_multiple_of(self.plan.every) || step == self.plan.steps {
+                wall(&mut self.t.counters);
                 self.record()?;
                 // The evaluation episodes took the server (real TORCS): the training race is gone.
-                self.c.need_reset |= self.shares_server;
+                self.t.counters.need_reset |= self.shares_server;
                 self.checkpoint()?;
             }
-            if self.c.step.is_multiple_of(1000) {
-                progress(self.c.step);
+            if step.is_multiple_of(1000) {
+                progress(step);
             }
         }
-        progress(self.c.step);
+        progress(self.t.counters.step);
         Ok(Outcome::Finished)
     }
 
@@ -199,73 +179,7 @@ impl Run {
     /// running episode (sim2d). TORCS cannot (`PersistError::NotResumable`): its run goes on to the
     /// end of the episode, so that a stopped and resumed run equals an uninterrupted one.
     fn can_stop_here(&self) -> bool {
-        self.c.need_reset
+        self.t.counters.need_reset
             || !matches!(self.env.save_state(&mut std::io::sink()), Err(PersistError::NotResumable { .. }))
-    }
-
-    /// Observation → state with the clusterer learning; counts clipped features.
-    fn set_state(&mut self, obs: &[Real], next: bool, phase: &str) -> Result<Option<Resonance>, RunnerError> {
-        let ctx = self.ctx(phase);
-        let out = if next { &mut self.next_state } else { &mut self.state };
-        let cl = self.clusterer.as_deref_mut();
-        let (clipped, r) =
-            observe_state(&self.spec, cl, true, obs, &mut self.unit, &mut self.encoded, out, &ctx)?;
-        self.c.obs_clipped += clipped as u64;
-        Ok(r)
-    }
-
-    fn agent_err(&self, phase: &'static str) -> impl FnOnce(rl_core::AgentError) -> RunnerError + '_ {
-        move |source| ComponentError::Agent(self.ctx(phase), source).into()
-    }
-
-    fn env_err(&self, phase: &'static str) -> impl FnOnce(rl_core::EnvError) -> RunnerError + '_ {
-        move |source| ComponentError::Env(self.ctx(phase), source).into()
-    }
-
-    /// One step of Algorithm 1.
-    fn one_step(&mut self) -> Result<(), RunnerError> {
-        if self.c.need_reset {
-            let seed = self.rng.env.random::<u64>();
-            let obs = self.env.reset(Some(seed)).map_err(self.env_err("reset"))?;
-            self.agent.begin_episode();
-            self.set_state(&obs, false, "state")?;
-            self.c.need_reset = false;
-        }
-        let action =
-            self.agent.act(&self.state, Mode::Explore, &mut self.rng.noise).map_err(self.agent_err("act"))?;
-        let st = self.env.step(&action).map_err(self.env_err("step"))?;
-        let resonance = self.set_state(&st.obs, true, "next state")?;
-        self.c.server_restarts += u64::from(st.info.backend_restart);
-        let reward = match (&mut self.shaper, resonance) {
-            (Some(sh), Some(resonance)) => {
-                let input = ShapeInput {
-                    external: st.reward,
-                    resonance,
-                    encoded: &self.encoded,
-                    prototype: &self.next_state,
-                };
-                sh.shape(input).map_err(|source| RunnerError::Shape(self.ctx("shape"), source))?.reward
-            }
-            _ => st.reward,
-        };
-        let t = Transition {
-            state: &self.state,
-            action: &action,
-            reward,
-            next_state: &self.next_state,
-            terminated: st.terminated,
-        };
-        self.agent.observe(t).map_err(self.agent_err("observe"))?;
-        if let Some(u) = self.agent.update(&mut self.rng.replay).map_err(self.agent_err("update"))? {
-            self.c.losses.add(&u);
-        }
-        self.c.step += 1;
-        if st.terminated || st.truncated {
-            self.c.episodes += 1;
-            self.c.need_reset = true;
-        } else {
-            std::mem::swap(&mut self.state, &mut self.next_state);
-        }
-        Ok(())
     }
 }

@@ -447,3 +447,109 @@ fn flag_errors_name_the_flag() {
     assert_ne!(out.status.code(), Some(0), "{out:?}");
     assert!(String::from_utf8(out.stderr).unwrap().contains("must be at least 1"));
 }
+
+#[test]
+fn check_states_the_memory_and_that_fuzzy_art_is_unbounded_without_max_categories() {
+    let out = bin().args(["check", "--jobs", "2"]).arg(quick()).output().unwrap();
+    assert!(out.status.success(), "{out:?}");
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    for part in [
+        "; memory ≤ ",
+        " (2 runs at a time, the largest ",
+        " available (MemAvailable ",
+        "; unbounded: arms[1].clusterer.fuzzy_art.max_categories, arms[2].clusterer.fuzzy_art.max_categories \
+         not set (Fuzzy ART grows by ",
+    ] {
+        assert!(stdout.contains(part), "{part:?}: {stdout}");
+    }
+    let capped = variant(
+        "capped",
+        "vigilance = 0.9 } }\n\n[[arms]]",
+        "vigilance = 0.9, max_categories = 500 } }\n\n[[arms]]",
+    );
+    let out = bin().arg("check").arg(&capped).output().unwrap();
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    assert!(stdout.contains("; unbounded: arms[2].clusterer.fuzzy_art.max_categories not set"), "{stdout}");
+}
+
+#[test]
+fn a_replay_that_cannot_fit_is_refused_by_check_and_run_naming_the_key() {
+    // 10^11 transitions of quick-2d's agent: 8.4 TiB per run, more than the machines tests run on.
+    let p = variant("huge-replay", "replay_capacity = 3000", "replay_capacity = 100000000000");
+    let err = check_fails(&p);
+    for part in [
+        "error: key `agent.replay_capacity`: the replay buffer takes 8.4 TiB (",
+        " are available (MemAvailable ",
+    ] {
+        assert!(err.contains(part), "{part:?}: {err}");
+    }
+    let out_dir = tmp("huge-replay-run");
+    let out =
+        bin().arg("run").arg(&p).args(["--jobs", "1", "--quiet", "--out"]).arg(&out_dir).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("key `agent.replay_capacity`"), "{out:?}");
+    assert!(!out_dir.join("quick-2d").exists(), "nothing is launched");
+}
+
+#[test]
+fn the_memory_check_refuses_what_does_not_fit_in_what_it_is_given() {
+    use rl_core::memory::{Available, Bound, Bytes};
+    let study =
+        runner::study::load(&quick(), &runner::Overrides::default(), &runner::Registry::default()).unwrap();
+    let spec = study.experiments[0].envs().spec().unwrap();
+    // The DDPG arm: the replay buffer of ddpg's estimate, with the keys of the file.
+    let arms = study.experiments[0].memory().unwrap();
+    let replay = arms[0].iter().find(|n| n.key == "agent.replay_capacity").unwrap();
+    assert_eq!(
+        replay.bound,
+        Bound::AtMost(Bytes(
+            ddpg::memory::replay_bytes(3000, spec.obs_dim, spec.act_dim).0
+                + 4 * (3000 * spec.obs_dim as u64).min(1 << 16),
+        ))
+    );
+    assert!(
+        arms[0].iter().any(|n| n.key == "agent.hidden")
+            && arms[0].iter().any(|n| n.key == "agent.batch_size")
+    );
+    // A FARTDDPG arm: its state is the prototype, 2 × obs_dim (twice the states in the ring and
+    // in the checkpoint's buffer).
+    let fart = arms[1].iter().find(|n| n.key == "agent.replay_capacity").unwrap();
+    let d = spec.obs_dim as u64;
+    assert_eq!(fart.bytes().0 - replay.bytes().0, 3000 * 2 * d * 4 + 3000 * d * 4);
+    // Enough for 2 runs at a time, not for 3: the largest runs are the 6 with a clusterer.
+    let per_run: Vec<Bytes> = arms.iter().map(|a| a.iter().map(|n| n.bytes()).sum()).collect();
+    assert!(per_run[1] == per_run[2] && per_run[1] > per_run[0], "{per_run:?}");
+    let two = rl_core::memory::PROCESS_BYTES + per_run[1] * 2;
+    let machine = Available { mem_available: Some(two), ..Available::default() };
+    assert_eq!(study.memory(2, &machine).unwrap().total, two);
+    match study.memory(3, &machine) {
+        // The largest part of a quick-2d run: its networks, with the 4 MiB matmul scratch.
+        Err(runner::RunnerError::Memory(e)) => {
+            assert_eq!((e.key.as_str(), e.jobs, e.available.limit()), ("agent.hidden", 3, Some(two)));
+            assert_eq!(e.needed, two + per_run[1]);
+        }
+        other => panic!("{other:?}"),
+    }
+}
+
+#[test]
+fn submit_dry_run_asks_slurm_for_the_memory_estimate_at_least() {
+    let dir = tmp("submit-mem");
+    let out = bin().args(["submit", "--dry-run", "--out"]).arg(&dir).arg(quick()).output().unwrap();
+    assert!(out.status.success(), "{out:?}");
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    let study =
+        runner::study::load(&quick(), &runner::Overrides::default(), &runner::Registry::default()).unwrap();
+    let floor = study.memory(1, &rl_core::memory::Available::default()).unwrap().total.mib_ceil();
+    assert!(stdout.contains(&format!("#SBATCH --mem={floor}M\n")), "{floor}: {stdout}");
+    // Enough is kept; too little is refused, naming what one task needs.
+    let out =
+        bin().args(["submit", "--dry-run", "--mem", "4G", "--out"]).arg(&dir).arg(quick()).output().unwrap();
+    assert!(String::from_utf8_lossy(&out.stdout).contains("#SBATCH --mem=4G\n"), "{out:?}");
+    let out =
+        bin().args(["submit", "--dry-run", "--mem", "1M", "--out"]).arg(&dir).arg(quick()).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{out:?}");
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("mem = \"1M\" (1.0 MiB) is below the memory one task needs, "), "{err}");
+    assert!(err.contains(&format!("ask for at least {floor}M")), "{err}");
+}

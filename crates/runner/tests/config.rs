@@ -257,16 +257,26 @@ impl Default for Toy {
 fn registered_environments_are_checked_and_located_like_built_in_ones() {
     struct NoEnvs;
     impl EnvFactory for NoEnvs {
-        fn train_env(&self) -> Result<Box<dyn rl_core::Env>, runner::BuildError> {
+        fn train_env(
+            &self,
+            _run: &rl_core::experiment::RunContext<'_>,
+        ) -> Result<Box<dyn rl_core::Env>, runner::BuildError> {
             unimplemented!("not built in this test")
         }
-        fn eval_env(&self) -> Result<Box<dyn rl_core::Env>, runner::BuildError> {
+        fn eval_env(
+            &self,
+            _run: &rl_core::experiment::RunContext<'_>,
+        ) -> Result<Box<dyn rl_core::Env>, runner::BuildError> {
             unimplemented!("not built in this test")
         }
         fn layouts(&self) -> Vec<String> {
             vec!["toy:1".into()]
         }
-        fn layout_env(&self, _: &str) -> Result<Box<dyn rl_core::Env>, runner::BuildError> {
+        fn layout_env(
+            &self,
+            _: &str,
+            _run: &rl_core::experiment::RunContext<'_>,
+        ) -> Result<Box<dyn rl_core::Env>, runner::BuildError> {
             unimplemented!("not built in this test")
         }
     }

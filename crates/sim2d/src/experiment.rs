@@ -4,7 +4,7 @@
 
 use rl_core::Env;
 use rl_core::experiment::{
-    BaselineSpec, BuildError, EnvContext, EnvFactory, EnvFacts, EnvKind, FieldError, NamedEnvs,
+    BaselineSpec, BuildError, EnvContext, EnvFactory, EnvFacts, FieldError, NamedEnvs, RunContext,
 };
 use rl_core::rng::stream;
 
@@ -54,12 +54,12 @@ pub fn env_named(cfg: &ValidSim2dConfig, name: &str) -> Result<Sim2d, BuildError
 }
 
 impl EnvFactory for Sim2dEnvs {
-    fn train_env(&self) -> Result<Box<dyn Env>, BuildError> {
+    fn train_env(&self, _run: &RunContext<'_>) -> Result<Box<dyn Env>, BuildError> {
         // Every training episode is reset with a seed from the run's "env" stream.
         Ok(Box::new(self.cfg.training_env(stream(0, "env.unused"))))
     }
 
-    fn eval_env(&self) -> Result<Box<dyn Env>, BuildError> {
+    fn eval_env(&self, _run: &RunContext<'_>) -> Result<Box<dyn Env>, BuildError> {
         Ok(Box::new(self.cfg.evaluation_env()))
     }
 
@@ -67,12 +67,12 @@ impl EnvFactory for Sim2dEnvs {
         self.cfg.generalization_layouts().iter().map(|l| l.name().to_string()).collect()
     }
 
-    fn layout_env(&self, layout: &str) -> Result<Box<dyn Env>, BuildError> {
+    fn layout_env(&self, layout: &str, _run: &RunContext<'_>) -> Result<Box<dyn Env>, BuildError> {
         Ok(Box::new(env_named(&self.cfg, layout)?))
     }
 
     /// A layout, or a whole family (`generalization-dense`).
-    fn named_envs(&self, name: &str) -> Result<NamedEnvs, BuildError> {
+    fn named_envs(&self, name: &str, _run: &RunContext<'_>) -> Result<NamedEnvs, BuildError> {
         match env_named(&self.cfg, name) {
             Ok(e) => Ok(vec![(name.to_string(), Box::new(e))]),
             Err(first) => {
@@ -103,6 +103,6 @@ impl EnvFactory for Sim2dEnvs {
             }
             baseline = Some(BaselineSpec { name: name.clone(), per_layout });
         }
-        Ok(EnvFacts { kind: EnvKind::Sim2d, baseline })
+        Ok(EnvFacts { label: "sim2d".into(), baseline })
     }
 }

@@ -1,4 +1,5 @@
 #![doc = include_str!("../README.md")]
+#![forbid(unsafe_code)]
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -6,6 +7,7 @@ use std::process::Command;
 
 use serde::{Deserialize, Serialize};
 
+mod memory;
 pub mod submission;
 
 pub use submission::{AfterJob, SLURM_DIR, Submission, Submissions};
@@ -219,6 +221,21 @@ pub enum SlurmError {
         path: PathBuf,
         /// The failure.
         source: std::io::Error,
+    },
+    /// `mem` asks for less than one task needs by the experiment's memory estimate.
+    #[error(
+        "mem = {mem:?} ({given}) is below the memory one task needs, {needed} ({} bytes): ask for at \
+         least {}M (--mem or [slurm] mem), or leave it unset to ask for that",
+        needed.0,
+        needed.mib_ceil()
+    )]
+    MemBelowEstimate {
+        /// `mem` as written.
+        mem: String,
+        /// Its bytes.
+        given: rl_core::memory::Bytes,
+        /// The estimate.
+        needed: rl_core::memory::Bytes,
     },
     /// `slurm/jobs.json` is malformed.
     #[error("{}: {message}", path.display())]

@@ -20,7 +20,9 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
-use rl_core::experiment::{BuildError, EnvContext, EnvFactory, EnvFacts, EnvKind, FieldError, NotRunnable};
+use rl_core::experiment::{
+    BuildError, EnvContext, EnvFactory, EnvFacts, FieldError, NotRunnable, RunContext,
+};
 use rl_core::{Env, EnvError, EnvSpec, Persist, PersistError, Real, Step};
 use serde::{Deserialize, Serialize};
 
@@ -240,8 +242,15 @@ fn torcs_err(e: impl Into<rl_core::BoxError>) -> BuildError {
 }
 
 impl TorcsEnvs {
-    /// `role` names the server log (`server-<role>.log` in the run directory).
-    fn env(&self, cfg: &ValidTorcsConfig, shift: u64, role: &str) -> Result<Box<dyn Env>, BuildError> {
+    /// `role` names the server log (`server-<role>.log` in the run directory); `run.job` picks the
+    /// server of a real TORCS (port 3001 + k).
+    fn env(
+        &self,
+        cfg: &ValidTorcsConfig,
+        shift: u64,
+        role: &str,
+        run: &RunContext<'_>,
+    ) -> Result<Box<dyn Env>, BuildError> {
         let id = self.next_id.fetch_add(1, Ordering::Relaxed);
         let probe = |cfg: &ValidTorcsConfig| TorcsEnv::new(cfg.clone()).map_err(torcs_err);
         let (inner, spec, cfg) = match &self.slots {
@@ -252,8 +261,8 @@ impl TorcsEnvs {
             }
             // Building a TorcsEnv without a simulator contacts nothing: only its spec is kept.
             Some(slots) => {
-                let job = rl_core::experiment::job();
-                let log = rl_core::experiment::run_dir().map(|d| d.join(format!("server-{role}.log")));
+                let job = run.job;
+                let log = run.run_dir.map(|d| d.join(format!("server-{role}.log")));
                 let cfg = launch::for_job(cfg.get(), job, &self.races_dir, log)
                     .and_then(|c| c.check().map_err(|e| e.to_string()))
                     .map_err(torcs_err)?;
@@ -268,12 +277,12 @@ impl TorcsEnvs {
 }
 
 impl EnvFactory for TorcsEnvs {
-    fn train_env(&self) -> Result<Box<dyn Env>, BuildError> {
-        self.env(&self.train, 0, "train")
+    fn train_env(&self, run: &RunContext<'_>) -> Result<Box<dyn Env>, BuildError> {
+        self.env(&self.train, 0, "train", run)
     }
 
-    fn eval_env(&self) -> Result<Box<dyn Env>, BuildError> {
-        self.env(&self.train, 0, "eval")
+    fn eval_env(&self, run: &RunContext<'_>) -> Result<Box<dyn Env>, BuildError> {
+        self.env(&self.train, 0, "eval", run)
     }
 
     /// Names of the test rows: `<track>:1` … `<track>:<test_runs>`.
@@ -282,14 +291,14 @@ impl EnvFactory for TorcsEnvs {
     }
 
     /// The environment of test row `layout` (`<track>:i`).
-    fn layout_env(&self, layout: &str) -> Result<Box<dyn Env>, BuildError> {
+    fn layout_env(&self, layout: &str, run: &RunContext<'_>) -> Result<Box<dyn Env>, BuildError> {
         let i = layout
             .strip_prefix(&self.test_name)
             .and_then(|r| r.strip_prefix(':'))
             .and_then(|i| i.parse::<u32>().ok())
             .filter(|i| (1..=self.runs).contains(i))
             .ok_or_else(|| BuildError::UnknownLayout { layout: layout.into(), known: self.layouts() })?;
-        self.env(&self.test, u64::from(i - 1) * u64::from(self.episodes), "test")
+        self.env(&self.test, u64::from(i - 1) * u64::from(self.episodes), "test", run)
     }
 
     /// True with a real server: evaluation takes the server over, so the training episode restarts.
@@ -299,7 +308,16 @@ impl EnvFactory for TorcsEnvs {
 
     fn facts(&self, _episodes: u32, _seed: u64) -> Result<EnvFacts, BuildError> {
         let sim = self.train.get().simulator.is_some();
-        Ok(EnvFacts { kind: if sim { EnvKind::TorcsSimulator } else { EnvKind::Torcs }, baseline: None })
+        let label = if sim { "torcs_simulator" } else { "torcs" };
+        Ok(EnvFacts { label: label.into(), baseline: None })
+    }
+
+    /// The SCR observation and action, without building an environment (which would start the
+    /// loopback simulator, or copy a race file for a real server).
+    fn spec(&self) -> Result<EnvSpec, BuildError> {
+        let (low, high) = crate::episode::obs_bounds();
+        EnvSpec::new(crate::episode::OBS_DIM, crate::episode::ACT_DIM, low, high)
+            .map_err(|e| BuildError::component("env.torcs", e))
     }
 
     fn not_runnable(&self) -> Vec<NotRunnable> {

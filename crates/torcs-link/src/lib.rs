@@ -34,3 +34,17 @@ pub use sensors::{
     WHEELS, classify_special, parse_sensors, parse_server_message, payload, push_sensors,
 };
 pub use sim::{SimConfig, SimHandle, SimMode, TrackShape};
+
+/// The rl-core crate whose traits the environment implements, so users need no dependency of their own.
+pub use rl_core;
+
+/// What a user of the SCR client calls: the environment and its configuration, the install and its
+/// launches, the loopback simulator, and the rl-core traits and types its API uses.
+pub mod prelude {
+    pub use crate::sim::{SimConfig, SimHandle, SimMode, TrackShape};
+    pub use crate::{
+        EpisodeEnd, Install, LaunchConfig, Reset, Sensors, TorcsConfig, TorcsEnv, TorcsError,
+        ValidTorcsConfig,
+    };
+    pub use rl_core::{Env, EnvSpec, Persist, Real, Step, StepInfo};
+}

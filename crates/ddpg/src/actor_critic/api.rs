@@ -95,8 +95,8 @@ macro_rules! actor_critic_api {
                 self.core.replay.push(t)
             }
 
-            #[doc = concat!("The metadata [`", stringify!($agent), "::save_model`] writes (`algorithm` \"",
-                                $algorithm, "\"; `critic` is the shape of each critic).")]
+            #[doc = concat!("The metadata `save_model` writes (`algorithm` \"", $algorithm, "\").")]
+            /// Its `critic` is the shape of each critic.
             pub fn model_metadata(&self) -> $crate::ModelMetadata {
                 self.core.model_metadata($algorithm, $layout)
             }

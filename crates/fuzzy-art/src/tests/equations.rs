@@ -1,12 +1,12 @@
-//! The equation functions (eq. 1, 3, 4): hand-worked values, typed errors, and bit-for-bit equality
+//! The equation functions (eq. 1–4): hand-worked values, typed errors, and bit-for-bit equality
 //! with the network's SIMD choice pass, its learning step and its reported match values on seeded
 //! random inputs.
 
 use rand::RngExt;
 
 use crate::{
-    Float, FuzzyArt, FuzzyArtError, FuzzyArtParams, ParamsError, choice, learning_update, match_criterion,
-    match_value,
+    Float, FuzzyArt, FuzzyArtError, FuzzyArtParams, ParamsError, choice, choose_category, learning_update,
+    match_criterion, match_value,
 };
 
 // x = (0.25, 0.5), I = (0.25, 0.5, 0.75, 0.5), w = (0.25, 0.25, 0.75, 0.75) (row 3 of the README's
@@ -203,6 +203,10 @@ fn scan_equals_scalar_functions_on<F: Num>(
             (None, None)
         } else {
             let (best, resonant, m) = scalar_search(&art, &x);
+            // Eq. 2's named reference (choose_category) agrees with the sorted search, ties included.
+            let protos = art.prototypes();
+            let eq2 = choose_category(&x, protos.iter().map(Vec::as_slice), alpha, p.vigilance()).unwrap();
+            assert_eq!(eq2, resonant, "step {step}: choose_category (eq. 2) vs the sorted search");
             let scan = art.scan(&x);
             assert_eq!((scan.best, scan.resonant), (best, resonant), "step {step}: SIMD pass vs scalar");
             assert_eq!(art.scan_resonant(&x), resonant, "step {step}: resonant-only pass vs scalar");

@@ -216,18 +216,28 @@ pub struct FakeFactory {
 pub struct FakeEnvs;
 
 impl EnvFactory for FakeEnvs {
-    fn train_env(&self) -> Result<Box<dyn Env>, runner::BuildError> {
+    fn train_env(
+        &self,
+        _run: &rl_core::experiment::RunContext<'_>,
+    ) -> Result<Box<dyn Env>, runner::BuildError> {
         let spec = EnvSpec::new(1, 1, vec![0.0], vec![10.0]).unwrap();
         Ok(Box::new(Line { spec, t: 0, running: false }))
     }
-    fn eval_env(&self) -> Result<Box<dyn Env>, runner::BuildError> {
-        self.train_env()
+    fn eval_env(
+        &self,
+        run: &rl_core::experiment::RunContext<'_>,
+    ) -> Result<Box<dyn Env>, runner::BuildError> {
+        self.train_env(run)
     }
     fn layouts(&self) -> Vec<String> {
         vec!["one".into()]
     }
-    fn layout_env(&self, _layout: &str) -> Result<Box<dyn Env>, runner::BuildError> {
-        self.train_env()
+    fn layout_env(
+        &self,
+        _layout: &str,
+        run: &rl_core::experiment::RunContext<'_>,
+    ) -> Result<Box<dyn Env>, runner::BuildError> {
+        self.train_env(run)
     }
 }
 
