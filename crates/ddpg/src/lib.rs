@@ -34,6 +34,16 @@ pub use train::{
     twin_bellman_targets,
 };
 
+/// The rl-core crate whose traits the agents implement, so users need no dependency of their own.
+pub use rl_core;
+
+/// What a user of the agents calls: DDPG and TD3 with their parameters and noise, and the rl-core
+/// traits and types their API uses (so `act`, `observe`, `update` are in scope).
+pub mod prelude {
+    pub use crate::{Ddpg, DdpgParams, DdpgValidParams, NoiseParams, Td3, Td3Params, Td3ValidParams};
+    pub use rl_core::{Agent, Mode, Persist, Real, Transition, UpdateStats};
+}
+
 /// Flat-slice kernels used by the networks and the choice of their instruction-set level, exposed
 /// for tests and benches.
 pub mod ops {
