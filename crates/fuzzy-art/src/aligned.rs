@@ -29,6 +29,19 @@ impl<F: Float> Aligned<F> {
         Self { buf, off, len }
     }
 
+    /// `len` zeros, or the allocator's refusal (never an abort).
+    pub(crate) fn try_zeros(len: usize) -> Result<Self, std::collections::TryReserveError> {
+        let slack = LINE / std::mem::size_of::<F>();
+        let mut buf = Vec::new();
+        buf.try_reserve_exact(len.saturating_add(slack))?;
+        buf.resize(len + slack, F::ZERO);
+        let off = match buf.as_ptr().align_offset(LINE) {
+            off if off <= slack => off,
+            _ => 0,
+        };
+        Ok(Self { buf, off, len })
+    }
+
     /// The `len` elements.
     pub(crate) fn as_slice(&self) -> &[F] {
         &self.buf[self.off..self.off + self.len]
@@ -68,6 +81,12 @@ mod tests {
             }
             let c = Aligned::<f64>::zeros(len);
             assert_eq!(c.as_slice().as_ptr() as usize % 64, 0, "len {len}");
+            let t = Aligned::<f32>::try_zeros(len).unwrap();
+            assert!(t.as_slice().len() == len && t.as_slice().iter().all(|&v| v == 0.0));
+            assert_eq!(t.as_slice().as_ptr() as usize % 64, 0, "len {len}");
         }
+        // More than any allocator grants: refused, not an abort.
+        assert!(Aligned::<f32>::try_zeros(usize::MAX / 8).is_err());
+        assert!(Aligned::<f64>::try_zeros(usize::MAX).is_err());
     }
 }

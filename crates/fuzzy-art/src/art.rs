@@ -197,10 +197,11 @@ impl<F: Float> FuzzyArt<F> {
     /// Presents `x` and learns from it (one step of online training).
     ///
     /// # Errors
-    /// An invalid input (nothing changes then).
+    /// An invalid input, or [`FuzzyArtError::OutOfMemory`] when a new category needs more storage
+    /// than can be reserved (nothing changes then).
     pub fn learn(&mut self, x: &[F]) -> Result<FuzzyResonance<F>, FuzzyArtError> {
         self.check_input(x)?;
-        Ok(self.learn_unchecked(x))
+        self.learn_unchecked(x)
     }
 
     /// Finds the category of `x` without learning: the first category passing vigilance in choice
@@ -225,7 +226,8 @@ impl<F: Float> FuzzyArt<F> {
     ///
     /// # Errors
     /// [`FuzzyArtError::ZeroEpochs`], [`FuzzyArtError::RowsLength`] or
-    /// [`FuzzyArtError::RowOutOfRange`] naming the row, index and value.
+    /// [`FuzzyArtError::RowOutOfRange`] naming the row, index and value; or, part-way,
+    /// [`FuzzyArtError::OutOfMemory`] as [`FuzzyArt::learn`].
     pub fn fit(&mut self, rows: &[F], epochs: usize) -> Result<Vec<usize>, FuzzyArtError> {
         if epochs == 0 {
             return Err(FuzzyArtError::ZeroEpochs);
@@ -234,7 +236,7 @@ impl<F: Float> FuzzyArt<F> {
         let mut labels = vec![0; rows.len() / self.input_dim];
         for _ in 0..epochs {
             for (label, x) in labels.iter_mut().zip(rows.chunks_exact(self.input_dim)) {
-                *label = self.learn_unchecked(x).category;
+                *label = self.learn_unchecked(x)?.category;
             }
         }
         Ok(labels)
@@ -265,7 +267,7 @@ impl<F: Float> FuzzyArt<F> {
     }
 
     /// `learn` on a checked input.
-    pub(crate) fn learn_unchecked(&mut self, x: &[F]) -> FuzzyResonance<F> {
+    pub(crate) fn learn_unchecked(&mut self, x: &[F]) -> Result<FuzzyResonance<F>, FuzzyArtError> {
         if self.n == 0 {
             return self.commit(x);
         }
@@ -277,7 +279,7 @@ impl<F: Float> FuzzyArt<F> {
             Some((j, resonant)) => {
                 let raw = self.update(x, j);
                 let match_value = self.report_match(raw);
-                FuzzyResonance { category: j, match_value, created: false, resonant }
+                Ok(FuzzyResonance { category: j, match_value, created: false, resonant })
             }
             None => self.commit(x),
         }
@@ -361,9 +363,9 @@ impl<F: Float> FuzzyArt<F> {
     }
 
     /// Commits a new category w = I.
-    fn commit(&mut self, x: &[F]) -> FuzzyResonance<F> {
+    fn commit(&mut self, x: &[F]) -> Result<FuzzyResonance<F>, FuzzyArtError> {
         if self.n == self.cap {
-            self.grow();
+            self.grow()?;
         }
         let j = self.n;
         let (d, stride) = (self.input_dim, self.stride);
@@ -380,15 +382,18 @@ impl<F: Float> FuzzyArt<F> {
         }
         self.dens[j] = choice_denominator(self.params.choice(), norm);
         self.n += 1;
-        FuzzyResonance { category: j, match_value: F::ONE, created: true, resonant: true }
+        Ok(FuzzyResonance { category: j, match_value: F::ONE, created: true, resonant: true })
     }
 
-    /// Doubles the capacity (at least [`CAP_QUANTUM`]), keeping the dimension-major layout.
-    fn grow(&mut self) {
+    /// Doubles the capacity (at least [`CAP_QUANTUM`]), keeping the dimension-major layout. Both
+    /// buffers are reserved fallibly first, so that a refusal changes nothing.
+    fn grow(&mut self) -> Result<(), FuzzyArtError> {
         let new_cap = (self.cap * 2).max(CAP_QUANTUM);
         let new_stride = new_cap + ROW_PAD;
         let two_d = self.state_dim();
-        let mut w = Aligned::zeros(two_d * new_stride);
+        let oom = |source| FuzzyArtError::OutOfMemory { categories: new_cap, source };
+        self.dens.try_reserve_exact(new_cap - self.dens.len()).map_err(oom)?;
+        let mut w = Aligned::try_zeros(two_d.saturating_mul(new_stride)).map_err(oom)?;
         let (old, new) = (self.w.as_slice(), w.as_mut_slice());
         for i in 0..two_d {
             new[i * new_stride..i * new_stride + self.n]
@@ -398,6 +403,7 @@ impl<F: Float> FuzzyArt<F> {
         self.dens.resize(new_cap, F::parse_decimal("NaN"));
         self.cap = new_cap;
         self.stride = new_stride;
+        Ok(())
     }
 
     /// Rebuilds a network from category-major prototypes (each checked to be 2d values in [0, 1]).

@@ -111,6 +111,15 @@ pub enum FuzzyArtError {
     /// Invalid parameters (in a saved model).
     #[error(transparent)]
     Params(#[from] ParamsError),
+    /// Storage for more categories could not be reserved (committing a category grows it to
+    /// `categories`); nothing changed. Set `max_categories` to bound it.
+    #[error("cannot reserve storage for {categories} categories: {source}")]
+    OutOfMemory {
+        /// The capacity asked for.
+        categories: usize,
+        /// The allocator's refusal.
+        source: std::collections::TryReserveError,
+    },
     /// A saved model that is not valid (wrong format version, dimensions or weights).
     #[error("invalid saved model: {detail}")]
     Model {
