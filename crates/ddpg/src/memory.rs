@@ -44,9 +44,10 @@ fn workspace_bytes(sizes: &[usize], batch: usize) -> Bytes {
     Bytes::f32s(acts.saturating_add(2 * widest * b).saturating_add(2 * thin.unwrap_or(0))) + headers
 }
 
-/// The scratch of the matrix products, per thread: gemm's (faer's kernel) packing slab of one L2
-/// cache, 4 MiB on the machines measured (docs/DESIGN.md §9's), which is also gemm's default and
-/// at least the L2 of current x86 CPUs (0.5–2 MiB).
+/// The scratch of the matrix products, per thread: gemm (faer's kernels) packs into a slab of one
+/// L2 cache as cpuid reports it, allocated at a thread's first product and kept. 4 MiB on the
+/// project's VM (measured by `tests/memory.rs`), and gemm's default when it cannot tell; CPUs
+/// whose L2 reports larger would need more.
 pub const MATMUL_SCRATCH: Bytes = Bytes(4 << 20);
 
 /// What saving or loading a model writes besides the weights (metadata, tensor names, paths).

@@ -6,7 +6,7 @@ use std::collections::BTreeSet;
 
 use curiosity::{CuriosityValidParams, PrototypeCuriosity, RewardShaper};
 use fuzzy_art::{FuzzyArt, FuzzyArtValidParams};
-use rl_core::memory::MemoryNeed;
+use rl_core::memory::RunMemory;
 use rl_core::rng::RlRng;
 use rl_core::{Agent, Clusterer};
 
@@ -53,16 +53,17 @@ impl ValidExperiment {
         self.env.as_ref()
     }
 
-    /// Each arm's memory per run: its agent's and its clusterer's estimates, keyed as in the file.
+    /// Each arm's runs and the memory one takes: its agent's and its clusterer's estimates, keyed
+    /// as in the file.
     ///
     /// # Errors
     /// The environments' spec or a clusterer cannot be built.
-    pub fn memory(&self) -> Result<Vec<Vec<MemoryNeed>>, RunnerError> {
-        let s = self.env.spec()?;
+    pub fn memory(&self) -> Result<Vec<RunMemory>, RunnerError> {
+        let (s, runs) = (self.env.spec()?, self.exp.seeds.len());
         let arm = |(i, a): (usize, &ValidArm)| {
             let art = a.art.map(|p| p.memory(s.obs_dim).within(&format!("arms[{i}].clusterer.fuzzy_art")));
-            let state_dim = self.clusterer(i, s.obs_dim)?.map_or(s.obs_dim, |c| c.state_dim());
-            Ok(a.agent.memory(state_dim, s.act_dim).into_iter().chain(art).collect())
+            let state = self.clusterer(i, s.obs_dim)?.map_or(s.obs_dim, |c| c.state_dim());
+            Ok(RunMemory { needs: a.agent.memory(state, s.act_dim).into_iter().chain(art).collect(), runs })
         };
         self.arms.iter().enumerate().map(arm).collect()
     }

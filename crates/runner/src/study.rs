@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use report::sweep::{PointSpec, Select, SweepSpec};
-use rl_core::memory::{Available, MemoryReport, RunMemory};
+use rl_core::memory::{Available, MemoryReport};
 use toml_keys::{Sweep, SweepError};
 
 use crate::config::{self, Experiment};
@@ -211,12 +211,8 @@ impl Study {
     /// # Errors
     /// [`crate::RunnerError::Memory`] when they cannot fit; a spec or clusterer that cannot be built.
     pub fn memory(&self, jobs: usize, available: &Available) -> Result<MemoryReport, crate::RunnerError> {
-        let mut runs = Vec::new();
-        for v in &self.experiments {
-            let n = v.experiment().seeds.len();
-            runs.extend(v.memory()?.into_iter().map(|needs| RunMemory { needs, runs: n }));
-        }
-        Ok(rl_core::memory::check(&runs, jobs, available)?)
+        let runs: Result<Vec<_>, _> = self.experiments.iter().map(ValidExperiment::memory).collect();
+        Ok(rl_core::memory::check(&runs?.concat(), jobs, available)?)
     }
 
     /// Every experiment's environments' reasons not to run here, without repeats.

@@ -498,7 +498,7 @@ fn the_memory_check_refuses_what_does_not_fit_in_what_it_is_given() {
         runner::study::load(&quick(), &runner::Overrides::default(), &runner::Registry::default()).unwrap();
     let spec = study.experiments[0].envs().spec().unwrap();
     // The DDPG arm: the replay buffer of ddpg's estimate, with the keys of the file.
-    let arms = study.experiments[0].memory().unwrap();
+    let arms: Vec<_> = study.experiments[0].memory().unwrap().into_iter().map(|r| r.needs).collect();
     let replay = arms[0].iter().find(|n| n.key == "agent.replay_capacity").unwrap();
     assert_eq!(
         replay.bound,
