@@ -94,6 +94,18 @@ impl ReplayBuffer {
         Ok(b)
     }
 
+    /// Every field with the values it stores per transition.
+    fn fields_mut(&mut self) -> [(&mut Vec<f32>, usize); 5] {
+        let (s, a) = (self.state_dim, self.action_dim);
+        [
+            (&mut self.states, s),
+            (&mut self.actions, a),
+            (&mut self.rewards, 1),
+            (&mut self.next_states, s),
+            (&mut self.terminated, 1),
+        ]
+    }
+
     /// Reserves room for the full capacity in every field (a no-op once reserved; a clone, which
     /// keeps only the filled part, reserves again at its first push).
     fn reserve(&mut self) -> Result<(), DdpgError> {
@@ -103,13 +115,7 @@ impl ReplayBuffer {
             bytes: crate::memory::replay_bytes(c, s, a),
             source,
         };
-        for (v, per) in [
-            (&mut self.states, s),
-            (&mut self.actions, a),
-            (&mut self.rewards, 1),
-            (&mut self.next_states, s),
-            (&mut self.terminated, 1),
-        ] {
+        for (v, per) in self.fields_mut() {
             // c × per cannot overflow where c × per f32 fit in memory: an overflow cannot fit.
             let total = c.saturating_mul(per);
             if v.capacity() < total {
@@ -246,13 +252,7 @@ impl ReplayBuffer {
         }
         let (n, s, a) = (len as usize, self.state_dim, self.action_dim);
         self.reserve().map_err(|e| format_err("replay buffer", e.to_string()))?;
-        for (v, per) in [
-            (&mut self.states, s),
-            (&mut self.actions, a),
-            (&mut self.rewards, 1),
-            (&mut self.next_states, s),
-            (&mut self.terminated, 1),
-        ] {
+        for (v, per) in self.fields_mut() {
             v.clear();
             v.resize(n * per, 0.0);
         }

@@ -18,7 +18,7 @@ use std::time::Instant;
 
 use rl_core::Env;
 use torcs_link::sim::{SimConfig, TrackShape};
-use torcs_link::{LaunchConfig, Reset, Sensors, TorcsConfig, TorcsEnv, scr_port, write_race_file_for_index};
+use torcs_link::{Install, Reset, Sensors, TorcsConfig, TorcsEnv, scr_port, write_race_file_for_index};
 
 /// The simulator's controller: steer to the axis; throttle by the free distance ahead (brake when < 40 m).
 fn sim_controller(s: &Sensors) -> [f32; 3] {
@@ -91,41 +91,15 @@ fn real(steps: u64, r: Real) -> Result<(), Box<dyn std::error::Error>> {
     let stem = r.race.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let race = dir.join(format!("{stem}-{}.xml", r.index));
     write_race_file_for_index(&r.race, r.index, &race)?;
-    let mut args = vec!["-r".to_string(), race.display().to_string()];
-    if let Some(t) = &r.timeout_us {
-        args.extend(["-t".to_string(), t.clone()]);
-    }
-    let launch = if r.direct {
-        let lib = r.prefix.join("lib/torcs");
-        let data = r.prefix.join("share/games/torcs");
-        let home = std::env::var("HOME").unwrap_or_else(|_| "/root".into());
-        let mut a = vec![
-            "-l".to_string(),
-            format!("{home}/.torcs"),
-            "-L".into(),
-            lib.display().to_string(),
-            "-D".into(),
-            data.display().to_string(),
-        ];
-        a.extend(args);
-        LaunchConfig {
-            program: lib.join("torcs-bin"),
-            args: a,
-            env: [("LD_LIBRARY_PATH".to_string(), lib.join("lib").display().to_string())].into(),
-            cwd: Some(data),
-            log: Some(dir.join("server.log")),
-            line_buffered: r.line_buffered,
-        }
+    let install = Install::new(&r.prefix);
+    let home = PathBuf::from(std::env::var("HOME").unwrap_or_else(|_| "/root".into()));
+    let mut launch = if r.direct {
+        install.direct_launch(&race, r.timeout_us.as_deref(), &home)
     } else {
-        LaunchConfig {
-            program: r.prefix.join("bin/torcs"),
-            args,
-            env: Default::default(),
-            cwd: None,
-            log: Some(dir.join("server.log")),
-            line_buffered: r.line_buffered,
-        }
+        install.wrapper_launch(&race, r.timeout_us.as_deref())
     };
+    launch.log = Some(dir.join("server.log"));
+    launch.line_buffered = r.line_buffered;
     let cfg = TorcsConfig::default()
         .port(scr_port(r.index))
         .reset(Reset::Relaunch)
